@@ -1,0 +1,1293 @@
+//! The `.pomdp` parser: a recursive-descent reading of pomdp-solve's grammar (`parser.y`).
+//!
+//! ```text
+//! file      := preamble start? spec*
+//! preamble  := ( discount: number | values: (reward|cost)
+//!             | states: (INT | NAME+) | actions: (INT | NAME+) | observations: (INT | NAME+) )*
+//! start     := start: (uniform | NAME | prob+) | start include: state+ | start exclude: state+
+//! spec      := T: action ( : state ( : state prob | uniform | reset | prob{S} ) | uniform | identity | prob{S*S} )
+//!            | O: action ( : state ( : obs prob | uniform | prob{Z} ) | uniform | prob{S*Z} )
+//!            | R: action : state ( : state ( : obs number | number{Z} ) | number{S*Z} )
+//! ```
+//! `state`, `action` and `obs` are an index, a name or `*` (every one). A later value for an
+//! entry replaces an earlier one; anything never given is 0. Rewards R(a, s, s', o) collapse
+//! to R(s, a) = Σ_s' T(s, a, s') Σ_o O(a, s', o) R(a, s, s', o); when the last reward
+//! statement covering (s, a) has `*` for both s' and o, R(s, a) is that value exactly.
+//!
+//! The work is linear in the file size plus the size of the model it describes (a line
+//! like `T: a uniform` describes |S|² entries).
+
+use std::collections::HashMap;
+
+use crate::builder::RowEntries;
+use crate::error::ModelError;
+use crate::format::lexer::{Kw, Lexer, Pos, Tok};
+use crate::model::{Momdp, MomdpParts, Names};
+
+/// Limits that keep a file from exhausting memory: a file that would need more is refused
+/// before the memory is allocated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParseOptions {
+    /// The largest model, in bytes of its explicit tables, that a file may describe.
+    pub max_bytes: u64,
+}
+
+impl ParseOptions {
+    /// The default limit: 8 GiB.
+    pub const DEFAULT_MAX_BYTES: u64 = 8 << 30;
+}
+
+impl Default for ParseOptions {
+    fn default() -> Self {
+        ParseOptions {
+            max_bytes: Self::DEFAULT_MAX_BYTES,
+        }
+    }
+}
+
+/// What is wrong at a place in a `.pomdp` file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SyntaxErrorKind {
+    /// A token that the grammar does not allow here.
+    #[error("expected {expected}, found {found}")]
+    Expected {
+        /// What the grammar allows.
+        expected: &'static str,
+        /// What the file has.
+        found: String,
+    },
+    /// A name that is not declared.
+    #[error("unknown {set} `{name}`")]
+    UnknownName {
+        /// states, actions or observations.
+        set: &'static str,
+        /// The name.
+        name: String,
+    },
+    /// An index past the end of its set.
+    #[error("{set} index {index} is out of range (there are {count})")]
+    IndexOutOfRange {
+        /// states, actions or observations.
+        set: &'static str,
+        /// The index as written.
+        index: String,
+        /// The size of the set.
+        count: usize,
+    },
+    /// A name declared twice.
+    #[error("{set} name `{name}` is declared twice")]
+    DuplicateName {
+        /// states, actions or observations.
+        set: &'static str,
+        /// The name.
+        name: String,
+    },
+    /// A count of zero.
+    #[error("the number of {set} must be at least 1")]
+    EmptySet {
+        /// states, actions or observations.
+        set: &'static str,
+    },
+    /// A probability outside [0, 1].
+    #[error("{value} is not a probability (outside [0, 1])")]
+    NotAProbability {
+        /// The number as written.
+        value: String,
+    },
+    /// A number too large to represent.
+    #[error("number `{text}` is out of range")]
+    NumberOutOfRange {
+        /// The number as written.
+        text: String,
+    },
+    /// A discount outside [0, 1].
+    #[error("discount {value} is outside [0, 1]")]
+    BadDiscount {
+        /// The value.
+        value: f64,
+    },
+    /// A matrix or vector with the wrong number of entries.
+    #[error("{what} needs {expected} entries, found {found}")]
+    EntryCount {
+        /// What was being read.
+        what: &'static str,
+        /// How many it needs.
+        expected: usize,
+        /// How many there are (`expected + 1` means "more").
+        found: String,
+    },
+    /// A preamble item missing when the first specification starts.
+    #[error(
+        "the preamble has no `{what}:` line (it must come before `start:`, `T:`, `O:` and `R:`)"
+    )]
+    Missing {
+        /// Which item.
+        what: &'static str,
+    },
+    /// A preamble item given twice.
+    #[error("`{what}:` is given twice")]
+    Repeated {
+        /// Which item.
+        what: &'static str,
+    },
+    /// A statement out of the format's order.
+    #[error("`{what}` cannot come here: {rule}")]
+    Misplaced {
+        /// The statement.
+        what: &'static str,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
+    /// A keyword that this statement does not allow.
+    #[error("`{what}` is not allowed in {context}")]
+    NotAllowed {
+        /// The keyword.
+        what: &'static str,
+        /// The statement.
+        context: &'static str,
+    },
+    /// `start include:`/`exclude:` leaving no state.
+    #[error("the start distribution includes no state")]
+    EmptyStart,
+    /// No `observations:` line: an MDP file.
+    #[error(
+        "the preamble has no `observations:` line; this is an MDP file, and tandem reads POMDP \
+         files (add `observations: 1` and `O: * uniform` for a fully observed model)"
+    )]
+    NoObservations,
+    /// The model described is larger than the limit.
+    #[error(
+        "the model would need about {estimate} bytes, more than the limit of {limit} bytes \
+         (raise it with --max-memory)"
+    )]
+    TooLarge {
+        /// The estimate.
+        estimate: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// Bytes that are not UTF-8 text.
+    #[error("the file is not UTF-8 text")]
+    NotUtf8,
+}
+
+/// Why a `.pomdp` file was refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParseError {
+    /// A problem at a place in the file.
+    #[error("line {line}, column {column}: {kind}")]
+    Syntax {
+        /// 1-based line.
+        line: usize,
+        /// 1-based column, in characters.
+        column: usize,
+        /// What is wrong.
+        kind: SyntaxErrorKind,
+    },
+    /// The file is well formed but describes an invalid model (a row that does not sum to
+    /// 1, say).
+    #[error("{0}")]
+    Model(#[from] ModelError),
+}
+
+type Result<T> = std::result::Result<T, ParseError>;
+
+/// Parses a `.pomdp` file held in memory, with the default limits.
+pub fn parse_pomdp(src: &str) -> Result<Momdp> {
+    parse_pomdp_with(src, &ParseOptions::default())
+}
+
+/// Parses a `.pomdp` file from raw bytes: like [`parse_pomdp`], but bytes that are not UTF-8
+/// are reported with their line and column.
+pub fn parse_pomdp_bytes(bytes: &[u8], options: &ParseOptions) -> Result<Momdp> {
+    match std::str::from_utf8(bytes) {
+        Ok(src) => parse_pomdp_with(src, options),
+        Err(e) => {
+            let good = &bytes[..e.valid_up_to()];
+            let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+            let line_start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+            let column =
+                std::str::from_utf8(&good[line_start..]).map_or(0, |s| s.chars().count()) + 1;
+            Err(ParseError::Syntax {
+                line,
+                column,
+                kind: SyntaxErrorKind::NotUtf8,
+            })
+        }
+    }
+}
+
+/// Parses a `.pomdp` file held in memory.
+pub fn parse_pomdp_with(src: &str, options: &ParseOptions) -> Result<Momdp> {
+    Parser::new(src, *options).file()
+}
+
+const WILD: u32 = u32::MAX;
+
+/// A declared set and its name lookup.
+struct Set<'a> {
+    names: Names,
+    lookup: FastMap<&'a str, u32>,
+}
+
+impl Set<'_> {
+    fn len(&self) -> usize {
+        self.names.len()
+    }
+}
+
+/// A pattern over one set: one member or all of them.
+#[derive(Clone, Copy)]
+struct Pat(u32);
+
+impl Pat {
+    fn range(self, n: usize) -> std::ops::Range<usize> {
+        if self.0 == WILD {
+            0..n
+        } else {
+            self.0 as usize..self.0 as usize + 1
+        }
+    }
+    fn count(self, n: usize) -> usize {
+        if self.0 == WILD { n } else { 1 }
+    }
+}
+
+struct Parser<'a> {
+    src: &'a str,
+    lex: Lexer<'a>,
+    options: ParseOptions,
+    discount: Option<f64>,
+    cost: Option<bool>,
+    states: Option<Set<'a>>,
+    actions: Option<Set<'a>>,
+    observations: Option<Set<'a>>,
+}
+
+/// The tables filled by the specifications, once the preamble fixed the sizes.
+struct Tables {
+    n_s: usize,
+    n_a: usize,
+    n_z: usize,
+    start: Vec<f64>,
+    trans: RowEntries,
+    obs: RowEntries,
+    /// Reward rules by (a, s) pattern, then (s', o) pattern (`WILD` for `*`):
+    /// (statement number, value).
+    rewards: RewardRules,
+    /// For each (a, s) pattern, the last statement with a specific s' or o.
+    reward_detail: FastMap<[u32; 2], u32>,
+    reward_seq: u32,
+    entries: u64,
+    max_entries: u64,
+}
+
+impl<'a> Parser<'a> {
+    fn new(src: &'a str, options: ParseOptions) -> Self {
+        Parser {
+            src,
+            lex: Lexer::new(src),
+            options,
+            discount: None,
+            cost: None,
+            states: None,
+            actions: None,
+            observations: None,
+        }
+    }
+
+    fn err<T>(&self, pos: Pos, kind: SyntaxErrorKind) -> Result<T> {
+        Err(ParseError::Syntax {
+            line: pos.line,
+            column: pos.column(self.src),
+            kind,
+        })
+    }
+
+    fn expect_colon(&mut self) -> Result<()> {
+        match self.lex.next_token() {
+            (Tok::Colon, _) => Ok(()),
+            (t, pos) => self.err(
+                pos,
+                SyntaxErrorKind::Expected {
+                    expected: "`:`",
+                    found: t.describe(),
+                },
+            ),
+        }
+    }
+
+    fn file(mut self) -> Result<Momdp> {
+        self.preamble()?;
+        let (tok, pos) = self.lex.peek();
+        let (n_s, n_a, n_z) = match (&self.states, &self.actions, &self.observations) {
+            (None, _, _) => return self.err(pos, SyntaxErrorKind::Missing { what: "states" }),
+            (_, None, _) => return self.err(pos, SyntaxErrorKind::Missing { what: "actions" }),
+            (_, _, None) => return self.err(pos, SyntaxErrorKind::NoObservations),
+            (Some(s), Some(a), Some(z)) => (s.len(), a.len(), z.len()),
+        };
+        if self.discount.is_none() {
+            return self.err(pos, SyntaxErrorKind::Missing { what: "discount" });
+        }
+        // Per (s, a) row: two row offsets, a reward, two clearing marks, two start marks.
+        let estimate = (n_s as u64)
+            .saturating_mul(n_a as u64)
+            .saturating_mul(48)
+            .saturating_add((n_s as u64).saturating_mul(8));
+        if estimate > self.options.max_bytes {
+            return self.err(
+                pos,
+                SyntaxErrorKind::TooLarge {
+                    estimate,
+                    limit: self.options.max_bytes,
+                },
+            );
+        }
+        let mut t = Tables {
+            n_s,
+            n_a,
+            n_z,
+            start: vec![1.0 / n_s as f64; n_s],
+            trans: RowEntries::new(n_s * n_a),
+            obs: RowEntries::new(n_s * n_a),
+            rewards: FastMap::default(),
+            reward_detail: FastMap::default(),
+            reward_seq: 0,
+            entries: 0,
+            max_entries: (self.options.max_bytes.saturating_sub(estimate)) / 24,
+        };
+        if tok == Tok::Kw(Kw::Start) {
+            self.start(&mut t)?;
+        }
+        loop {
+            match self.lex.next_token() {
+                (Tok::Kw(Kw::T), _) => self.transition(&mut t)?,
+                (Tok::Kw(Kw::O), _) => self.observation(&mut t)?,
+                (Tok::Kw(Kw::R), _) => self.reward(&mut t)?,
+                (Tok::Eof, _) => break,
+                (Tok::Kw(Kw::Start), pos) => {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::Misplaced {
+                            what: "start",
+                            rule: "the start distribution comes right after the preamble, \
+                                   before any `T:`, `O:` or `R:`",
+                        },
+                    );
+                }
+                (
+                    Tok::Kw(
+                        k @ (Kw::Discount
+                        | Kw::Values
+                        | Kw::States
+                        | Kw::Actions
+                        | Kw::Observations),
+                    ),
+                    pos,
+                ) => {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::Misplaced {
+                            what: k.text(),
+                            rule: "the preamble comes before `start:`, `T:`, `O:` and `R:`",
+                        },
+                    );
+                }
+                (tok, pos) => {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::Expected {
+                            expected: "`T:`, `O:`, `R:` or the end of the file",
+                            found: tok.describe(),
+                        },
+                    );
+                }
+            }
+        }
+        self.finish(t)
+    }
+
+    fn preamble(&mut self) -> Result<()> {
+        loop {
+            let (tok, pos) = self.lex.peek();
+            let Tok::Kw(kw) = tok else { return Ok(()) };
+            let repeated = match kw {
+                Kw::Discount => self.discount.is_some(),
+                Kw::Values => self.cost.is_some(),
+                Kw::States => self.states.is_some(),
+                Kw::Actions => self.actions.is_some(),
+                Kw::Observations => self.observations.is_some(),
+                _ => return Ok(()),
+            };
+            self.lex.next_token();
+            if repeated {
+                return self.err(pos, SyntaxErrorKind::Repeated { what: kw.text() });
+            }
+            self.expect_colon()?;
+            match kw {
+                Kw::Discount => {
+                    let (value, vpos) = self.number()?;
+                    if !(0.0..=1.0).contains(&value) {
+                        return self.err(vpos, SyntaxErrorKind::BadDiscount { value });
+                    }
+                    self.discount = Some(value);
+                }
+                Kw::Values => match self.lex.next_token() {
+                    (Tok::Kw(Kw::Reward), _) => self.cost = Some(false),
+                    (Tok::Kw(Kw::Cost), _) => self.cost = Some(true),
+                    (t, p) => {
+                        return self.err(
+                            p,
+                            SyntaxErrorKind::Expected {
+                                expected: "`reward` or `cost`",
+                                found: t.describe(),
+                            },
+                        );
+                    }
+                },
+                Kw::States => self.states = Some(self.set("states")?),
+                Kw::Actions => self.actions = Some(self.set("actions")?),
+                _ => self.observations = Some(self.set("observations")?),
+            }
+        }
+    }
+
+    /// `INT` or `NAME+`.
+    fn set(&mut self, what: &'static str) -> Result<Set<'a>> {
+        match self.lex.next_token() {
+            (Tok::Int(text), pos) => {
+                let n: usize = match text.parse() {
+                    Ok(n) if n < u32::MAX as usize => n,
+                    _ => {
+                        return self.err(
+                            pos,
+                            SyntaxErrorKind::TooLarge {
+                                estimate: u64::MAX,
+                                limit: self.options.max_bytes,
+                            },
+                        );
+                    }
+                };
+                if n == 0 {
+                    return self.err(pos, SyntaxErrorKind::EmptySet { set: what });
+                }
+                if (n as u64).saturating_mul(16) > self.options.max_bytes {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::TooLarge {
+                            estimate: (n as u64).saturating_mul(16),
+                            limit: self.options.max_bytes,
+                        },
+                    );
+                }
+                Ok(Set {
+                    names: Names::Count(n),
+                    lookup: FastMap::default(),
+                })
+            }
+            (Tok::Ident(first), pos) => {
+                let mut names = vec![first.to_string()];
+                let mut lookup = FastMap::default();
+                lookup.insert(first, 0u32);
+                let _ = pos;
+                while let (Tok::Ident(name), pos) = self.lex.peek() {
+                    self.lex.next_token();
+                    if lookup.insert(name, names.len() as u32).is_some() {
+                        return self.err(
+                            pos,
+                            SyntaxErrorKind::DuplicateName {
+                                set: what,
+                                name: name.to_string(),
+                            },
+                        );
+                    }
+                    names.push(name.to_string());
+                }
+                Ok(Set {
+                    names: Names::List(names),
+                    lookup,
+                })
+            }
+            (t, pos) => self.err(
+                pos,
+                SyntaxErrorKind::Expected {
+                    expected: "a count or a list of names",
+                    found: t.describe(),
+                },
+            ),
+        }
+    }
+
+    /// An optionally signed number.
+    fn number(&mut self) -> Result<(f64, Pos)> {
+        let (mut tok, pos) = self.lex.next_token();
+        let mut sign = 1.0;
+        if matches!(tok, Tok::Minus | Tok::Plus) {
+            if tok == Tok::Minus {
+                sign = -1.0;
+            }
+            tok = self.lex.next_token().0;
+        }
+        match tok {
+            Tok::Int(text) | Tok::Float(text) => Ok((sign * self.value(text, pos)?, pos)),
+            t => self.err(
+                pos,
+                SyntaxErrorKind::Expected {
+                    expected: "a number",
+                    found: t.describe(),
+                },
+            ),
+        }
+    }
+
+    fn value(&self, text: &str, pos: Pos) -> Result<f64> {
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => self.err(
+                pos,
+                SyntaxErrorKind::NumberOutOfRange {
+                    text: text.to_string(),
+                },
+            ),
+        }
+    }
+
+    /// An unsigned number in [0, 1].
+    fn prob(&mut self) -> Result<f64> {
+        match self.lex.next_token() {
+            (Tok::Int(text) | Tok::Float(text), pos) => {
+                let v = self.value(text, pos)?;
+                if !(0.0..=1.0).contains(&v) {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::NotAProbability {
+                            value: text.to_string(),
+                        },
+                    );
+                }
+                Ok(v)
+            }
+            (Tok::Minus, pos) => {
+                let text = match self.lex.peek().0 {
+                    Tok::Int(t) | Tok::Float(t) => format!("-{t}"),
+                    _ => "-".to_string(),
+                };
+                self.err(pos, SyntaxErrorKind::NotAProbability { value: text })
+            }
+            (t, pos) => self.err(
+                pos,
+                SyntaxErrorKind::Expected {
+                    expected: "a probability",
+                    found: t.describe(),
+                },
+            ),
+        }
+    }
+
+    /// Reads probabilities while numbers follow, handing each to `f` with its index; checks
+    /// that there are exactly `expected`.
+    fn probs(
+        &mut self,
+        what: &'static str,
+        expected: usize,
+        mut f: impl FnMut(usize, f64),
+    ) -> Result<()> {
+        let mut k = 0;
+        loop {
+            let (tok, pos) = self.lex.peek();
+            if !(tok.is_number() || tok == Tok::Minus) {
+                if k != expected {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::EntryCount {
+                            what,
+                            expected,
+                            found: k.to_string(),
+                        },
+                    );
+                }
+                return Ok(());
+            }
+            if k == expected {
+                return self.err(
+                    pos,
+                    SyntaxErrorKind::EntryCount {
+                        what,
+                        expected,
+                        found: format!("more than {expected}"),
+                    },
+                );
+            }
+            let p = self.prob()?;
+            f(k, p);
+            k += 1;
+        }
+    }
+
+    /// Like [`Parser::probs`] for signed numbers.
+    fn numbers(
+        &mut self,
+        what: &'static str,
+        expected: usize,
+        mut f: impl FnMut(usize, f64),
+    ) -> Result<()> {
+        let mut k = 0;
+        loop {
+            let (tok, pos) = self.lex.peek();
+            if !(tok.is_number() || matches!(tok, Tok::Minus | Tok::Plus)) {
+                if k != expected {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::EntryCount {
+                            what,
+                            expected,
+                            found: k.to_string(),
+                        },
+                    );
+                }
+                return Ok(());
+            }
+            if k == expected {
+                return self.err(
+                    pos,
+                    SyntaxErrorKind::EntryCount {
+                        what,
+                        expected,
+                        found: format!("more than {expected}"),
+                    },
+                );
+            }
+            let (v, _) = self.number()?;
+            f(k, v);
+            k += 1;
+        }
+    }
+
+    /// A member of a set: index, name or `*` (when `wild` allows it).
+    fn member(&mut self, which: Which) -> Result<Pat> {
+        let (tok, pos) = self.lex.next_token();
+        let set = match which {
+            Which::State => self.states.as_ref(),
+            Which::Action => self.actions.as_ref(),
+            Which::Observation => self.observations.as_ref(),
+        }
+        .expect("the preamble declared every set");
+        let what = which.name();
+        match tok {
+            Tok::Star => Ok(Pat(WILD)),
+            Tok::Int(text) => match text.parse::<usize>() {
+                Ok(i) if i < set.len() => Ok(Pat(i as u32)),
+                _ => self.err(
+                    pos,
+                    SyntaxErrorKind::IndexOutOfRange {
+                        set: what,
+                        index: text.to_string(),
+                        count: set.len(),
+                    },
+                ),
+            },
+            Tok::Ident(name) => match set.lookup.get(name) {
+                Some(&i) => Ok(Pat(i)),
+                None => self.err(
+                    pos,
+                    SyntaxErrorKind::UnknownName {
+                        set: what,
+                        name: name.to_string(),
+                    },
+                ),
+            },
+            t => self.err(
+                pos,
+                SyntaxErrorKind::Expected {
+                    expected: which.expected(),
+                    found: t.describe(),
+                },
+            ),
+        }
+    }
+
+    fn start(&mut self, t: &mut Tables) -> Result<()> {
+        self.lex.next_token(); // `start`
+        let n_s = t.n_s;
+        match self.lex.next_token() {
+            (Tok::Colon, _) => match self.lex.peek() {
+                (Tok::Kw(Kw::Uniform), _) => {
+                    self.lex.next_token();
+                }
+                (Tok::Kw(Kw::Reset), pos) => {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::NotAllowed {
+                            what: "reset",
+                            context: "`start:`",
+                        },
+                    );
+                }
+                (Tok::Ident(_), _) => {
+                    let Pat(s) = self.member(Which::State)?;
+                    t.start = vec![0.0; n_s];
+                    t.start[s as usize] = 1.0;
+                }
+                (tok, pos) if tok.is_number() => {
+                    let _ = pos;
+                    let mut start = vec![0.0; n_s];
+                    self.probs("the start distribution", n_s, |k, p| start[k] = p)?;
+                    t.start = start;
+                }
+                (tok, pos) => {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::Expected {
+                            expected: "`uniform`, a state name or a probability for every state",
+                            found: tok.describe(),
+                        },
+                    );
+                }
+            },
+            (Tok::Kw(kw @ (Kw::Include | Kw::Exclude)), _) => {
+                self.expect_colon()?;
+                let include = kw == Kw::Include;
+                let mut mark = vec![!include; n_s];
+                let mut any = false;
+                loop {
+                    let (tok, pos) = self.lex.peek();
+                    if !matches!(tok, Tok::Int(_) | Tok::Ident(_) | Tok::Star) {
+                        if !any {
+                            return self.err(
+                                pos,
+                                SyntaxErrorKind::Expected {
+                                    expected: "a state",
+                                    found: tok.describe(),
+                                },
+                            );
+                        }
+                        break;
+                    }
+                    any = true;
+                    let pat = self.member(Which::State)?;
+                    for s in pat.range(n_s) {
+                        mark[s] = include;
+                    }
+                }
+                let count = mark.iter().filter(|&&m| m).count();
+                if count == 0 {
+                    let pos = self.lex.peek().1;
+                    return self.err(pos, SyntaxErrorKind::EmptyStart);
+                }
+                let p = 1.0 / count as f64;
+                t.start = mark.iter().map(|&m| if m { p } else { 0.0 }).collect();
+            }
+            (tok, pos) => {
+                return self.err(
+                    pos,
+                    SyntaxErrorKind::Expected {
+                        expected: "`:`, `include` or `exclude`",
+                        found: tok.describe(),
+                    },
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses a statement that would add more entries than the memory limit allows.
+    fn budget(&self, t: &mut Tables, entries: u64, pos: Pos) -> Result<()> {
+        t.entries = t.entries.saturating_add(entries);
+        if t.entries > t.max_entries {
+            return self.err(
+                pos,
+                SyntaxErrorKind::TooLarge {
+                    estimate: t.entries.saturating_mul(24),
+                    limit: self.options.max_bytes,
+                },
+            );
+        }
+        Ok(())
+    }
+
+    fn transition(&mut self, t: &mut Tables) -> Result<()> {
+        self.expect_colon()?;
+        let (n_s, n_a) = (t.n_s, t.n_a);
+        t.trans.next_statement();
+        let a = self.member(Which::Action)?;
+        let (tok, pos) = self.lex.peek();
+        if tok == Tok::Colon {
+            self.lex.next_token();
+            let s = self.member(Which::State)?;
+            let (tok, pos) = self.lex.peek();
+            let rows = a.count(n_a) * s.count(n_s);
+            match tok {
+                Tok::Colon => {
+                    self.lex.next_token();
+                    let next = self.member(Which::State)?;
+                    let p = self.prob()?;
+                    self.budget(t, rows.saturating_mul(next.count(n_s)) as u64, pos)?;
+                    for a in a.range(n_a) {
+                        for s in s.range(n_s) {
+                            for n in next.range(n_s) {
+                                t.trans.set(s * n_a + a, n as u32, p);
+                            }
+                        }
+                    }
+                }
+                Tok::Kw(Kw::Uniform) => {
+                    self.lex.next_token();
+                    self.budget(t, rows.saturating_mul(n_s) as u64, pos)?;
+                    let p = 1.0 / n_s as f64;
+                    for a in a.range(n_a) {
+                        for s in s.range(n_s) {
+                            t.trans.clear_row(s * n_a + a);
+                            for n in 0..n_s {
+                                t.trans.set(s * n_a + a, n as u32, p);
+                            }
+                        }
+                    }
+                }
+                Tok::Kw(Kw::Reset) => {
+                    self.lex.next_token();
+                    let support = t.start.iter().filter(|&&p| p > 0.0).count();
+                    self.budget(t, rows.saturating_mul(support) as u64, pos)?;
+                    for a in a.range(n_a) {
+                        for s in s.range(n_s) {
+                            t.trans.clear_row(s * n_a + a);
+                            for (n, &p) in t.start.iter().enumerate() {
+                                if p > 0.0 {
+                                    t.trans.set(s * n_a + a, n as u32, p);
+                                }
+                            }
+                        }
+                    }
+                }
+                Tok::Kw(Kw::Identity) => {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::NotAllowed {
+                            what: "identity",
+                            context: "a transition row (`identity` is a whole matrix: `T: a identity`)",
+                        },
+                    );
+                }
+                _ => {
+                    self.budget(t, rows.saturating_mul(n_s) as u64, pos)?;
+                    let trans = &mut t.trans;
+                    self.probs("a transition row", n_s, |k, p| {
+                        for a in a.range(n_a) {
+                            for s in s.range(n_s) {
+                                if k == 0 {
+                                    trans.clear_row(s * n_a + a);
+                                }
+                                trans.set(s * n_a + a, k as u32, p);
+                            }
+                        }
+                    })?;
+                }
+            }
+        } else {
+            let actions = a.count(n_a);
+            match tok {
+                Tok::Kw(Kw::Identity) => {
+                    self.lex.next_token();
+                    self.budget(t, actions.saturating_mul(n_s) as u64, pos)?;
+                    for a in a.range(n_a) {
+                        for s in 0..n_s {
+                            t.trans.clear_row(s * n_a + a);
+                            t.trans.set(s * n_a + a, s as u32, 1.0);
+                        }
+                    }
+                }
+                Tok::Kw(Kw::Uniform) => {
+                    self.lex.next_token();
+                    self.budget(
+                        t,
+                        actions.saturating_mul(n_s).saturating_mul(n_s) as u64,
+                        pos,
+                    )?;
+                    let p = 1.0 / n_s as f64;
+                    for a in a.range(n_a) {
+                        for s in 0..n_s {
+                            t.trans.clear_row(s * n_a + a);
+                            for n in 0..n_s {
+                                t.trans.set(s * n_a + a, n as u32, p);
+                            }
+                        }
+                    }
+                }
+                Tok::Kw(Kw::Reset) => {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::NotAllowed {
+                            what: "reset",
+                            context: "a whole transition matrix (`reset` is a row: `T: a : s reset`)",
+                        },
+                    );
+                }
+                _ => {
+                    self.budget(
+                        t,
+                        actions.saturating_mul(n_s).saturating_mul(n_s) as u64,
+                        pos,
+                    )?;
+                    let trans = &mut t.trans;
+                    self.probs("a transition matrix", n_s.saturating_mul(n_s), |k, p| {
+                        let (s, n) = (k / n_s, k % n_s);
+                        for a in a.range(n_a) {
+                            if n == 0 {
+                                trans.clear_row(s * n_a + a);
+                            }
+                            trans.set(s * n_a + a, n as u32, p);
+                        }
+                    })?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn observation(&mut self, t: &mut Tables) -> Result<()> {
+        self.expect_colon()?;
+        let (n_s, n_a, n_z) = (t.n_s, t.n_a, t.n_z);
+        t.obs.next_statement();
+        let a = self.member(Which::Action)?;
+        let (tok, pos) = self.lex.peek();
+        if tok == Tok::Colon {
+            self.lex.next_token();
+            let next = self.member(Which::State)?;
+            let (tok, pos) = self.lex.peek();
+            let rows = a.count(n_a) * next.count(n_s);
+            match tok {
+                Tok::Colon => {
+                    self.lex.next_token();
+                    let z = self.member(Which::Observation)?;
+                    let p = self.prob()?;
+                    self.budget(t, rows.saturating_mul(z.count(n_z)) as u64, pos)?;
+                    for a in a.range(n_a) {
+                        for n in next.range(n_s) {
+                            for z in z.range(n_z) {
+                                t.obs.set(n * n_a + a, z as u32, p);
+                            }
+                        }
+                    }
+                }
+                Tok::Kw(Kw::Uniform) => {
+                    self.lex.next_token();
+                    self.budget(t, rows.saturating_mul(n_z) as u64, pos)?;
+                    let p = 1.0 / n_z as f64;
+                    for a in a.range(n_a) {
+                        for n in next.range(n_s) {
+                            t.obs.clear_row(n * n_a + a);
+                            for z in 0..n_z {
+                                t.obs.set(n * n_a + a, z as u32, p);
+                            }
+                        }
+                    }
+                }
+                Tok::Kw(k @ (Kw::Reset | Kw::Identity)) => {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::NotAllowed {
+                            what: k.text(),
+                            context: "an observation row",
+                        },
+                    );
+                }
+                _ => {
+                    self.budget(t, rows.saturating_mul(n_z) as u64, pos)?;
+                    let obs = &mut t.obs;
+                    self.probs("an observation row", n_z, |k, p| {
+                        for a in a.range(n_a) {
+                            for n in next.range(n_s) {
+                                if k == 0 {
+                                    obs.clear_row(n * n_a + a);
+                                }
+                                obs.set(n * n_a + a, k as u32, p);
+                            }
+                        }
+                    })?;
+                }
+            }
+        } else {
+            let actions = a.count(n_a);
+            match tok {
+                Tok::Kw(Kw::Uniform) => {
+                    self.lex.next_token();
+                    self.budget(
+                        t,
+                        actions.saturating_mul(n_s).saturating_mul(n_z) as u64,
+                        pos,
+                    )?;
+                    let p = 1.0 / n_z as f64;
+                    for a in a.range(n_a) {
+                        for n in 0..n_s {
+                            t.obs.clear_row(n * n_a + a);
+                            for z in 0..n_z {
+                                t.obs.set(n * n_a + a, z as u32, p);
+                            }
+                        }
+                    }
+                }
+                Tok::Kw(k @ (Kw::Reset | Kw::Identity)) => {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::NotAllowed {
+                            what: k.text(),
+                            context: "an observation matrix",
+                        },
+                    );
+                }
+                _ => {
+                    self.budget(
+                        t,
+                        actions.saturating_mul(n_s).saturating_mul(n_z) as u64,
+                        pos,
+                    )?;
+                    let obs = &mut t.obs;
+                    self.probs("an observation matrix", n_s.saturating_mul(n_z), |k, p| {
+                        let (n, z) = (k / n_z, k % n_z);
+                        for a in a.range(n_a) {
+                            if z == 0 {
+                                obs.clear_row(n * n_a + a);
+                            }
+                            obs.set(n * n_a + a, z as u32, p);
+                        }
+                    })?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn reward(&mut self, t: &mut Tables) -> Result<()> {
+        self.expect_colon()?;
+        let (n_s, n_z) = (t.n_s, t.n_z);
+        t.reward_seq += 1;
+        let seq = t.reward_seq;
+        let a = self.member(Which::Action)?;
+        let (tok, pos) = self.lex.peek();
+        if tok != Tok::Colon {
+            if tok.is_number() || matches!(tok, Tok::Minus | Tok::Plus) {
+                return self.err(
+                    pos,
+                    SyntaxErrorKind::NotAllowed {
+                        what: "R: action <matrix>",
+                        context: "a POMDP file (it is the MDP form; write `R: a : s : s' : o value`)",
+                    },
+                );
+            }
+            return self.err(
+                pos,
+                SyntaxErrorKind::Expected {
+                    expected: "`:`",
+                    found: tok.describe(),
+                },
+            );
+        }
+        self.lex.next_token();
+        let s = self.member(Which::State)?;
+        let (tok, pos) = self.lex.peek();
+        let put = |t: &mut Tables, next: u32, z: u32, v: f64| {
+            t.rewards
+                .entry([a.0, s.0])
+                .or_default()
+                .insert([next, z], (seq, v));
+            if next != WILD || z != WILD {
+                t.reward_detail.insert([a.0, s.0], seq);
+            }
+        };
+        if tok == Tok::Colon {
+            self.lex.next_token();
+            let next = self.member(Which::State)?;
+            let (tok, _) = self.lex.peek();
+            if tok == Tok::Colon {
+                self.lex.next_token();
+                let z = self.member(Which::Observation)?;
+                let (v, _) = self.number()?;
+                self.budget(t, 1, pos)?;
+                put(t, next.0, z.0, v);
+            } else {
+                self.budget(t, n_z as u64, pos)?;
+                let mut values = Vec::with_capacity(n_z);
+                self.numbers("a reward row (one value per observation)", n_z, |_, v| {
+                    values.push(v)
+                })?;
+                for (z, v) in values.into_iter().enumerate() {
+                    put(t, next.0, z as u32, v);
+                }
+            }
+        } else {
+            self.budget(t, n_s.saturating_mul(n_z) as u64, pos)?;
+            let mut values = Vec::new();
+            self.numbers(
+                "a reward matrix (one row per next state, one value per observation)",
+                n_s.saturating_mul(n_z),
+                |_, v| values.push(v),
+            )?;
+            for (k, v) in values.into_iter().enumerate() {
+                put(t, (k / n_z) as u32, (k % n_z) as u32, v);
+            }
+        }
+        Ok(())
+    }
+
+    fn finish(self, t: Tables) -> Result<Momdp> {
+        let Tables {
+            n_s,
+            n_a,
+            start,
+            trans,
+            obs,
+            rewards,
+            reward_detail,
+            ..
+        } = t;
+        let initial: Vec<(u32, f64)> = start
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| **p != 0.0)
+            .map(|(s, &p)| (s as u32, p))
+            .collect();
+        let mut model = Momdp::from_parts(MomdpParts {
+            discount: self.discount.expect("checked after the preamble"),
+            states: self.states.expect("checked").names,
+            actions: self.actions.expect("checked").names,
+            observations: self.observations.expect("checked").names,
+            observed: Names::Count(1),
+            observed_start: vec![0, n_s],
+            transitions: trans.into_rows(),
+            observation_rows: obs.into_rows(),
+            rewards: vec![0.0; n_s * n_a],
+            initial,
+        })?;
+        let sign = if self.cost == Some(true) { -1.0 } else { 1.0 };
+        let r = collapse_rewards(&model, &rewards, &reward_detail);
+        model.replace_rewards(r.into_iter().map(|v| sign * v).collect())?;
+        Ok(model)
+    }
+}
+
+/// R(s, a) from the reward rules; see the module documentation.
+fn collapse_rewards(
+    model: &Momdp,
+    rules: &RewardRules,
+    detail: &FastMap<[u32; 2], u32>,
+) -> Vec<f64> {
+    let (n_s, n_a) = (model.num_states(), model.num_actions());
+    let mut out = vec![0.0; n_s * n_a];
+    if rules.is_empty() {
+        return out;
+    }
+    let mut heads: Vec<&FastMap<[u32; 2], (u32, f64)>> = Vec::with_capacity(4);
+    for s in 0..n_s {
+        for a in 0..n_a {
+            let keys = [
+                [a as u32, s as u32],
+                [a as u32, WILD],
+                [WILD, s as u32],
+                [WILD, WILD],
+            ];
+            heads.clear();
+            heads.extend(keys.iter().filter_map(|k| rules.get(k)));
+            let full = heads
+                .iter()
+                .filter_map(|h| h.get(&[WILD, WILD]).copied())
+                .max_by_key(|&(seq, _)| seq);
+            let detailed = keys.iter().filter_map(|k| detail.get(k).copied()).max();
+            let value = match (full, detailed) {
+                (None, None) => 0.0,
+                (Some((_, v)), None) => v,
+                (Some((fs, v)), Some(ds)) if fs > ds => v,
+                _ => {
+                    let (next, probs) = model.successors(s, a);
+                    let mut total = 0.0;
+                    for (&n, &p) in next.iter().zip(probs) {
+                        let (zs, pz) = model.observations_after(n as usize, a);
+                        for (&z, &q) in zs.iter().zip(pz) {
+                            let mut best: Option<(u32, f64)> = None;
+                            for h in &heads {
+                                for tail in [[n, z], [n, WILD], [WILD, z], [WILD, WILD]] {
+                                    if let Some(&r) = h.get(&tail)
+                                        && best.is_none_or(|b| r.0 > b.0)
+                                    {
+                                        best = Some(r);
+                                    }
+                                }
+                            }
+                            if let Some((_, v)) = best {
+                                total += p * q * v;
+                            }
+                        }
+                    }
+                    total
+                }
+            };
+            out[s * n_a + a] = value;
+        }
+    }
+    out
+}
+
+/// Reward rules by (a, s) pattern, then (s', o) pattern: (statement number, value).
+type RewardRules = FastMap<[u32; 2], FastMap<[u32; 2], (u32, f64)>>;
+
+/// A hash map with a fast, non-cryptographic hasher for small integer keys (FxHash's
+/// multiply-rotate): parsing must not pay SipHash per table entry.
+type FastMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
+
+/// The multiply-rotate hasher of rustc's FxHash, with a final mix.
+#[derive(Default)]
+struct FxHasher(u64);
+
+impl std::hash::Hasher for FxHasher {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    #[inline]
+    fn write_u32(&mut self, v: u32) {
+        self.write_u64(v as u64);
+    }
+    #[inline]
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    #[inline]
+    fn write_usize(&mut self, v: usize) {
+        self.write_u64(v as u64);
+    }
+    /// Hash tables index buckets by the low bits, which a multiply leaves weak (keys that
+    /// differ only in high bytes, like `s1234` and `s1299`, would collide): mix them in.
+    #[inline]
+    fn finish(&self) -> u64 {
+        let z = (self.0 ^ (self.0 >> 32)).wrapping_mul(0xd6e8_feb8_6659_fd93);
+        z ^ (z >> 32)
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Which {
+    State,
+    Action,
+    Observation,
+}
+
+impl Which {
+    fn name(self) -> &'static str {
+        match self {
+            Which::State => "state",
+            Which::Action => "action",
+            Which::Observation => "observation",
+        }
+    }
+    fn expected(self) -> &'static str {
+        match self {
+            Which::State => "a state (index, name or `*`)",
+            Which::Action => "an action (index, name or `*`)",
+            Which::Observation => "an observation (index, name or `*`)",
+        }
+    }
+}

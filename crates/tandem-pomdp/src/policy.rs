@@ -1,0 +1,243 @@
+//! Policies: the [`Policy`] trait and alpha-vector policies kept per observed part.
+
+use rand::Rng;
+
+use crate::belief::Belief;
+use crate::model::Momdp;
+
+/// Two values within this distance are a tie; ties go to the first action in the model's
+/// action order.
+pub const TIE_TOLERANCE: f64 = 1e-9;
+
+/// A robot policy: maps a belief (x, b(y)) to an action.
+///
+/// `rng` serves policies that randomise or plan online (every random choice must come from
+/// it, so that a seeded run is reproducible); deterministic policies ignore it.
+pub trait Policy: Send + Sync {
+    /// The action to take at `belief`.
+    fn action(&self, belief: &Belief, rng: &mut dyn Rng) -> usize;
+
+    /// The policy's own estimate of the value at `belief`, where it has one.
+    fn value(&self, _belief: &Belief) -> Option<f64> {
+        None
+    }
+}
+
+impl<P: Policy + ?Sized> Policy for &P {
+    fn action(&self, belief: &Belief, rng: &mut dyn Rng) -> usize {
+        (**self).action(belief, rng)
+    }
+    fn value(&self, belief: &Belief) -> Option<f64> {
+        (**self).value(belief)
+    }
+}
+
+impl<P: Policy + ?Sized> Policy for Box<P> {
+    fn action(&self, belief: &Belief, rng: &mut dyn Rng) -> usize {
+        (**self).action(belief, rng)
+    }
+    fn value(&self, belief: &Belief) -> Option<f64> {
+        (**self).value(belief)
+    }
+}
+
+impl<P: Policy + ?Sized> Policy for std::sync::Arc<P> {
+    fn action(&self, belief: &Belief, rng: &mut dyn Rng) -> usize {
+        (**self).action(belief, rng)
+    }
+    fn value(&self, belief: &Belief) -> Option<f64> {
+        (**self).value(belief)
+    }
+}
+
+/// The first index whose value is within [`TIE_TOLERANCE`] of the largest, or `None` for an
+/// empty slice.
+pub fn first_best(values: &[f64]) -> Option<usize> {
+    let best = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    values.iter().position(|&v| v >= best - TIE_TOLERANCE)
+}
+
+/// The value of a policy at the initial distribution: Σ over initial observed parts x0 of
+/// P(x0) · V(b0 | x0). `None` if the policy has no value somewhere.
+pub fn value_at_initial(model: &Momdp, value: impl Fn(&Belief) -> Option<f64>) -> Option<f64> {
+    let mut total = 0.0;
+    for (w, b) in model.initial_beliefs() {
+        total += w * value(&b)?;
+    }
+    Some(total)
+}
+
+/// Sets of alpha vectors, one set per observed part x, each vector over the hidden values of
+/// x and labelled with an action. The value at (x, b) is `max_α α·b`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AlphaVectors {
+    num_actions: usize,
+    hidden_len: Vec<u32>,
+    /// Vectors of x are `first_vector[x]..first_vector[x + 1]`.
+    first_vector: Vec<u32>,
+    /// Values of x's first vector start here; vector k of x at `+ k * hidden_len[x]`.
+    value_offset: Vec<usize>,
+    actions: Vec<u32>,
+    values: Vec<f64>,
+}
+
+impl AlphaVectors {
+    /// An empty set for a model: no vector at any x yet.
+    pub fn new(model: &Momdp) -> AlphaVectors {
+        let n_x = model.num_observed();
+        AlphaVectors {
+            num_actions: model.num_actions(),
+            hidden_len: (0..n_x).map(|x| model.hidden_len(x) as u32).collect(),
+            first_vector: vec![0; n_x + 1],
+            value_offset: vec![0; n_x],
+            actions: Vec::new(),
+            values: Vec::new(),
+        }
+    }
+
+    /// Builds the sets from a function giving, for each x, its vectors as (action, values).
+    pub fn from_fn(
+        model: &Momdp,
+        mut vectors_of: impl FnMut(usize, &mut dyn FnMut(usize, &[f64])),
+    ) -> AlphaVectors {
+        let mut out = AlphaVectors::new(model);
+        out.actions.clear();
+        out.values.clear();
+        let n_x = model.num_observed();
+        for x in 0..n_x {
+            out.first_vector[x] = out.actions.len() as u32;
+            out.value_offset[x] = out.values.len();
+            let len = out.hidden_len[x] as usize;
+            let (actions, values) = (&mut out.actions, &mut out.values);
+            vectors_of(x, &mut |a, v| {
+                assert_eq!(
+                    v.len(),
+                    len,
+                    "an alpha vector of x={x} has the wrong length"
+                );
+                actions.push(a as u32);
+                values.extend_from_slice(v);
+            });
+        }
+        out.first_vector[n_x] = out.actions.len() as u32;
+        out
+    }
+
+    /// The number of observed parts covered.
+    pub fn num_observed(&self) -> usize {
+        self.hidden_len.len()
+    }
+
+    /// The number of actions of the model.
+    pub fn num_actions(&self) -> usize {
+        self.num_actions
+    }
+
+    /// The total number of vectors.
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+
+    /// Whether there are no vectors at all.
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+
+    /// The number of vectors of x.
+    pub fn count(&self, x: usize) -> usize {
+        (self.first_vector[x + 1] - self.first_vector[x]) as usize
+    }
+
+    /// Vector `k` of x: its action and values.
+    #[inline]
+    pub fn vector(&self, x: usize, k: usize) -> (usize, &[f64]) {
+        let len = self.hidden_len[x] as usize;
+        let at = self.value_offset[x] + k * len;
+        (
+            self.actions[self.first_vector[x] as usize + k] as usize,
+            &self.values[at..at + len],
+        )
+    }
+
+    /// Iterates over the vectors of x.
+    pub fn vectors(&self, x: usize) -> impl Iterator<Item = (usize, &[f64])> + '_ {
+        (0..self.count(x)).map(move |k| self.vector(x, k))
+    }
+
+    /// Whether these vectors fit the model's shape.
+    pub fn fits(&self, model: &Momdp) -> bool {
+        self.num_actions == model.num_actions()
+            && self.num_observed() == model.num_observed()
+            && (0..self.num_observed()).all(|x| self.hidden_len[x] as usize == model.hidden_len(x))
+    }
+
+    /// `max_α α·b`, or `None` if x has no vector.
+    pub fn value(&self, belief: &Belief) -> Option<f64> {
+        self.best(belief).map(|(_, v)| v)
+    }
+
+    /// The index of the vector of x that is best at `belief`, and its value.
+    pub fn best(&self, belief: &Belief) -> Option<(usize, f64)> {
+        let x = belief.observed();
+        let mut best: Option<(usize, f64)> = None;
+        for k in 0..self.count(x) {
+            let v = belief.dot(self.vector(x, k).1);
+            if best.is_none_or(|(_, b)| v > b) {
+                best = Some((k, v));
+            }
+        }
+        best
+    }
+
+    /// The greedy action at `belief`: the first action in action order whose best vector is
+    /// within [`TIE_TOLERANCE`] of the best value; `None` if x has no vector.
+    pub fn action(&self, belief: &Belief) -> Option<usize> {
+        let x = belief.observed();
+        if self.count(x) == 0 {
+            return None;
+        }
+        let mut per_action = vec![f64::NEG_INFINITY; self.num_actions];
+        for (a, v) in self.vectors(x) {
+            let value = belief.dot(v);
+            if value > per_action[a] {
+                per_action[a] = value;
+            }
+        }
+        first_best(&per_action)
+    }
+
+    /// Bytes held by the vectors.
+    pub fn bytes(&self) -> usize {
+        self.values.len() * 8 + self.actions.len() * 4 + self.hidden_len.len() * 16
+    }
+}
+
+/// A policy that acts greedily on a set of alpha vectors.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AlphaVectorPolicy {
+    /// The vectors.
+    pub vectors: AlphaVectors,
+    /// The action taken at an observed part with no vector (never happens for a policy
+    /// solved over every reachable x).
+    pub fallback_action: usize,
+}
+
+impl AlphaVectorPolicy {
+    /// A policy over these vectors.
+    pub fn new(vectors: AlphaVectors) -> Self {
+        AlphaVectorPolicy {
+            vectors,
+            fallback_action: 0,
+        }
+    }
+}
+
+impl Policy for AlphaVectorPolicy {
+    fn action(&self, belief: &Belief, _rng: &mut dyn Rng) -> usize {
+        self.vectors.action(belief).unwrap_or(self.fallback_action)
+    }
+
+    fn value(&self, belief: &Belief) -> Option<f64> {
+        self.vectors.value(belief)
+    }
+}
