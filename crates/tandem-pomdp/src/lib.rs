@@ -29,6 +29,7 @@ mod builder;
 mod error;
 pub mod format;
 mod generative;
+pub mod hash;
 mod model;
 mod policy;
 

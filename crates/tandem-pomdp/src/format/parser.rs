@@ -17,9 +17,9 @@
 //! The work is linear in the file size plus the size of the model it describes (a line
 //! like `T: a uniform` describes |S|² entries).
 
-use std::collections::HashMap;
 
 use crate::builder::RowEntries;
+use crate::hash::FastMap;
 use crate::error::ModelError;
 use crate::format::lexer::{Kw, Lexer, Pos, Tok};
 use crate::model::{Momdp, MomdpParts, Names};
@@ -1230,43 +1230,6 @@ fn collapse_rewards(
 /// Reward rules by (a, s) pattern, then (s', o) pattern: (statement number, value).
 type RewardRules = FastMap<[u32; 2], FastMap<[u32; 2], (u32, f64)>>;
 
-/// A hash map with a fast, non-cryptographic hasher for small integer keys (FxHash's
-/// multiply-rotate): parsing must not pay SipHash per table entry.
-type FastMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
-
-/// The multiply-rotate hasher of rustc's FxHash, with a final mix.
-#[derive(Default)]
-struct FxHasher(u64);
-
-impl std::hash::Hasher for FxHasher {
-    #[inline]
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(word));
-        }
-    }
-    #[inline]
-    fn write_u32(&mut self, v: u32) {
-        self.write_u64(v as u64);
-    }
-    #[inline]
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    #[inline]
-    fn write_usize(&mut self, v: usize) {
-        self.write_u64(v as u64);
-    }
-    /// Hash tables index buckets by the low bits, which a multiply leaves weak (keys that
-    /// differ only in high bytes, like `s1234` and `s1299`, would collide): mix them in.
-    #[inline]
-    fn finish(&self) -> u64 {
-        let z = (self.0 ^ (self.0 >> 32)).wrapping_mul(0xd6e8_feb8_6659_fd93);
-        z ^ (z >> 32)
-    }
-}
 
 #[derive(Clone, Copy)]
 enum Which {

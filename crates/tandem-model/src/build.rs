@@ -1,0 +1,280 @@
+//! Model builders: the domain as an explicit sparse MOMDP, the MMDP of joint actions, the
+//! `.pomdp` export and model statistics.
+
+use tandem_pomdp::hash::FastMap;
+use tandem_pomdp::{Momdp, MomdpParts, Names, SparseRows};
+
+use crate::domain::{Domain, MAX_LABELS};
+use crate::scenario::ScenarioError;
+use crate::space::StateSpace;
+use crate::state::{Action, Event, Events, Intention, Observed};
+
+/// The number of robot (and human) actions.
+pub const ACTIONS: usize = 5;
+
+/// Sizes of a built domain.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ModelStats {
+    /// |X|, reachable observed parts.
+    pub observed_states: usize,
+    /// |S|, reachable states (x, y).
+    pub states: usize,
+    /// Stored transitions (non-zero T entries) of the MOMDP.
+    pub transitions: usize,
+    /// Bytes of the MOMDP's arrays.
+    pub bytes: usize,
+    /// Bytes per stored transition, row offsets and rewards included.
+    pub bytes_per_transition: f64,
+}
+
+/// A domain with its enumerated state space: everything needed to build models and to map
+/// between the domain's values and model indices.
+#[derive(Clone, Debug)]
+pub struct DomainModel {
+    domain: Domain,
+    space: StateSpace,
+}
+
+impl DomainModel {
+    /// Validates the scenario, precomputes the domain and enumerates the reachable states.
+    pub fn new(scenario: crate::Scenario) -> Result<DomainModel, ScenarioError> {
+        let domain = Domain::new(scenario)?;
+        let space = StateSpace::enumerate(&domain);
+        Ok(DomainModel { domain, space })
+    }
+
+    /// The domain's semantics.
+    pub fn domain(&self) -> &Domain {
+        &self.domain
+    }
+
+    /// The reachable states.
+    pub fn space(&self) -> &StateSpace {
+        &self.space
+    }
+
+    /// The explicit sparse MOMDP: states (x, y) of the state space, the five robot actions,
+    /// a single (trivial) observation; T sums over the human's action under the robot's
+    /// model, R(x, y, a_r) = Σ_{a_h} P(a_h | x, y) · r(events). Terminal states absorb with
+    /// reward 0.
+    pub fn momdp(&self) -> Momdp {
+        let (d, sp) = (&self.domain, &self.space);
+        let k = d.objects();
+        let n_s = sp.num_states();
+        let mut rows = SparseRows::with_capacity(n_s * ACTIONS, n_s * ACTIONS * 8);
+        let mut rewards = vec![0.0; n_s * ACTIONS];
+        let mut buf: Vec<(u32, f64)> = Vec::with_capacity(5 * MAX_LABELS);
+        let mut succ = [(0u32, Events::NONE, Observed::new(0, 0, &[])); 25];
+        for x in 0..sp.num_observed() {
+            let xv = sp.observed(x);
+            let states = sp.first_state(x)..sp.first_state(x + 1);
+            if d.is_terminal(xv) {
+                for s in states {
+                    for _ in 0..ACTIONS {
+                        rows.push(s as u32, 1.0);
+                        rows.end_row();
+                    }
+                }
+                continue;
+            }
+            for (j, e) in succ.iter_mut().enumerate() {
+                let (next, ev) = d.resolve(
+                    xv,
+                    Intention::None,
+                    Action::from_index(j / 5),
+                    Action::from_index(j % 5),
+                );
+                e.2 = next;
+                e.1 = ev;
+                // A human action of probability 0 under every intention may lead outside
+                // the reachable x; it never gets an entry below.
+                e.0 = sp.index_of(next).map_or(u32::MAX, |i| i as u32);
+            }
+            for (s, g) in states.zip(sp.intentions(x)) {
+                let ph = d.human_action_probs(xv, g);
+                for a_r in 0..ACTIONS {
+                    buf.clear();
+                    let mut r = 0.0;
+                    for (a_h, &p) in ph.iter().enumerate() {
+                        if p == 0.0 {
+                            continue;
+                        }
+                        let (next, mut ev, next_x) = succ[a_r * 5 + a_h];
+                        // The cached step used no intention; TookIntended is the one event that
+                        // depends on it.
+                        if let Intention::Object(i) = g
+                            && d.robot_picked(xv, next_x) == Some(i as usize)
+                        {
+                            ev.insert(Event::TookIntended);
+                        }
+                        r += p * d.reward(ev);
+                        let dist = d.next_intention(g, next_x);
+                        for (label, &q) in dist.iter().enumerate().take(k + 1) {
+                            if q > 0.0 {
+                                let s2 = sp
+                                    .state_of_label(next as usize, label)
+                                    .expect("enumeration reached every successor state");
+                                buf.push((s2 as u32, p * q));
+                            }
+                        }
+                    }
+                    buf.sort_unstable_by_key(|e| e.0);
+                    let mut i = 0;
+                    while i < buf.len() {
+                        let (col, mut p) = buf[i];
+                        i += 1;
+                        while i < buf.len() && buf[i].0 == col {
+                            p += buf[i].1;
+                            i += 1;
+                        }
+                        rows.push(col, p);
+                    }
+                    rows.end_row();
+                    rewards[s * ACTIONS + a_r] = r;
+                }
+            }
+        }
+        Momdp::from_parts(MomdpParts {
+            discount: d.scenario().discount,
+            states: Names::Count(n_s),
+            actions: action_names(),
+            observations: Names::Count(1),
+            observed: Names::Count(sp.num_observed()),
+            observed_start: sp.first_states().to_vec(),
+            transitions: rows,
+            observation_rows: SparseRows::new(),
+            rewards,
+            initial: self.initial(),
+        })
+        .expect("the domain's model is valid by construction")
+    }
+
+    /// The initial distribution: x0 with the redraw at the human's start.
+    fn initial(&self) -> Vec<(u32, f64)> {
+        let dist = self.domain.initial_intention();
+        dist.iter()
+            .enumerate()
+            .filter(|(_, p)| **p > 0.0)
+            .map(|(label, &p)| {
+                let s = self
+                    .space
+                    .state_of_label(0, label)
+                    .expect("x0's intentions are reachable");
+                (s as u32, p)
+            })
+            .collect()
+    }
+
+    /// The MMDP of the paper's §4: x only, 25 joint actions `a_r * 5 + a_h` (robot action
+    /// first), deterministic, reward of the events without `TookIntended`, terminal x
+    /// absorbing with reward 0. Its observed parts are the MOMDP's x in the same order
+    /// (each with a single hidden value), followed by any x that only joint actions the
+    /// human model deems impossible reach.
+    pub fn mmdp(&self) -> Momdp {
+        let (d, sp) = (&self.domain, &self.space);
+        let mut observed: Vec<Observed> = (0..sp.num_observed()).map(|x| sp.observed(x)).collect();
+        let mut extra: FastMap<u64, u32> = FastMap::default();
+        let mut rows = SparseRows::with_capacity(observed.len() * 25, observed.len() * 25);
+        let mut rewards = Vec::with_capacity(observed.len() * 25);
+        let mut x = 0;
+        while x < observed.len() {
+            let xv = observed[x];
+            for j in 0..25 {
+                if d.is_terminal(xv) {
+                    rows.push(x as u32, 1.0);
+                    rewards.push(0.0);
+                } else {
+                    let (next, ev) = d.resolve(
+                        xv,
+                        Intention::None,
+                        Action::from_index(j / 5),
+                        Action::from_index(j % 5),
+                    );
+                    let idx = match sp.index_of(next) {
+                        Some(i) => i as u32,
+                        None => *extra.entry(next.key()).or_insert_with(|| {
+                            observed.push(next);
+                            (observed.len() - 1) as u32
+                        }),
+                    };
+                    rows.push(idx, 1.0);
+                    rewards.push(d.reward(ev.without(Event::TookIntended)));
+                }
+                rows.end_row();
+            }
+            x += 1;
+        }
+        let n = observed.len();
+        let names = action_names();
+        let joint: Vec<String> = (0..25)
+            .map(|j| format!("{}-{}", names.name(j / 5), names.name(j % 5)))
+            .collect();
+        Momdp::from_parts(MomdpParts {
+            discount: d.scenario().discount,
+            states: Names::Count(n),
+            actions: Names::List(joint),
+            observations: Names::Count(1),
+            observed: Names::Count(n),
+            observed_start: (0..=n).collect(),
+            transitions: rows,
+            observation_rows: SparseRows::new(),
+            rewards,
+            initial: vec![(0, 1.0)],
+        })
+        .expect("the MMDP is valid by construction")
+    }
+
+    /// A name for observed part x: `r{x}_{y}-h{x}_{y}-` and a letter per object
+    /// (`f`loor, `r`obot, `h`uman, `b`oxed).
+    pub fn observed_name(&self, x: usize) -> String {
+        let xv = self.space.observed(x);
+        let (rx, ry) = self.domain.cell_xy(xv.robot());
+        let (hx, hy) = self.domain.cell_xy(xv.human());
+        let statuses: String = (0..self.domain.objects())
+            .map(|i| ['f', 'r', 'h', 'b'][xv.status(i) as usize])
+            .collect();
+        format!("r{rx}_{ry}-h{hx}_{hy}-{statuses}")
+    }
+
+    /// The MOMDP with names: observed parts as [`DomainModel::observed_name`], states as
+    /// that name followed by the intention (`-o0`, ..., `-none`), actions by direction.
+    pub fn named_momdp(&self) -> Momdp {
+        let mut m = self.momdp();
+        let sp = &self.space;
+        let xs: Vec<String> = (0..sp.num_observed()).map(|x| self.observed_name(x)).collect();
+        let states: Vec<String> = (0..sp.num_states())
+            .map(|s| {
+                let (x, g) = sp.decode(s);
+                format!("{}-{}", xs[x], g.name())
+            })
+            .collect();
+        m.set_observed_names(xs).expect("one name per x");
+        m.set_state_names(states).expect("one name per state");
+        m
+    }
+
+    /// The MOMDP in Cassandra's `.pomdp` format, for other POMDP solvers: states are the
+    /// (x, y) pairs, and the observation after a step is x'.
+    pub fn export_pomdp<W: std::io::Write>(
+        &self,
+        out: W,
+    ) -> Result<(), tandem_pomdp::format::WriteError> {
+        tandem_pomdp::write_pomdp(&self.named_momdp(), out)
+    }
+
+    /// Sizes of the MOMDP.
+    pub fn stats(&self, momdp: &Momdp) -> ModelStats {
+        ModelStats {
+            observed_states: self.space.num_observed(),
+            states: self.space.num_states(),
+            transitions: momdp.num_transitions(),
+            bytes: momdp.bytes(),
+            bytes_per_transition: momdp.bytes() as f64 / momdp.num_transitions().max(1) as f64,
+        }
+    }
+}
+
+/// The five actions' names, in order.
+pub fn action_names() -> Names {
+    Names::List(Action::ALL.iter().map(|a| a.name().to_string()).collect())
+}

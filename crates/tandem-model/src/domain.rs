@@ -1,0 +1,403 @@
+//! The domain's semantics: the grid, the one step function [`Domain::resolve`], rewards
+//! from events, and the robot's model of the human (Boltzmann moves, redraw, switch).
+//!
+//! The model builders, the simulator, the human agents and every test use these functions,
+//! so the semantics of `../shared/DESIGN.md` are written down exactly once.
+
+use crate::scenario::{Scenario, ScenarioError};
+use crate::state::{Action, Event, Events, Intention, Observed, Status};
+
+/// The most hidden values an x can have: every object, and `none`.
+pub const MAX_LABELS: usize = crate::scenario::MAX_OBJECTS + 1;
+
+/// A distribution over intention labels (index = label, see [`Intention::label`]).
+pub type IntentionDist = [f64; MAX_LABELS];
+
+const NO_OBJECT: u8 = u8::MAX;
+
+/// A validated scenario with its precomputed tables.
+#[derive(Clone, Debug)]
+pub struct Domain {
+    scenario: Scenario,
+    width: u16,
+    cells: usize,
+    wall: Vec<bool>,
+    /// `neighbor[c * 5 + a]`: the cell reached from c by a, or c itself (Wait, edge, wall).
+    neighbor: Vec<u16>,
+    object_cell: Vec<u16>,
+    /// The object whose place is the cell, or `NO_OBJECT`.
+    object_at: Vec<u8>,
+    box_cell: u16,
+    /// `dist[g * cells + c]`: shortest-path distance from c to goal g over non-wall cells;
+    /// goals are the objects, then the box (index k).
+    dist: Vec<u32>,
+    /// `move_probs[g * cells + c]`: the model's action probabilities of a human on c heading
+    /// to goal g.
+    move_probs: Vec<[f64; 5]>,
+    /// `redraw_weight[g * cells + c] = exp(-redraw_beta · d_g(c))` for objects g.
+    redraw_weight: Vec<f64>,
+}
+
+impl Domain {
+    /// Validates the scenario and precomputes distances and probabilities.
+    pub fn new(scenario: Scenario) -> Result<Domain, ScenarioError> {
+        scenario.validate()?;
+        let (w, h) = (scenario.width as usize, scenario.height as usize);
+        let cells = w * h;
+        let idx = |x: u16, y: u16| y as usize * w + x as usize;
+        let mut wall = vec![false; cells];
+        for c in &scenario.walls {
+            wall[idx(c.x, c.y)] = true;
+        }
+        let mut neighbor = vec![0u16; cells * 5];
+        for c in 0..cells {
+            let (x, y) = ((c % w) as i32, (c / w) as i32);
+            for a in Action::ALL {
+                let (nx, ny) = match a {
+                    Action::North => (x, y - 1),
+                    Action::South => (x, y + 1),
+                    Action::East => (x + 1, y),
+                    Action::West => (x - 1, y),
+                    Action::Wait => (x, y),
+                };
+                let inside = nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h;
+                let target = if inside {
+                    ny as usize * w + nx as usize
+                } else {
+                    c
+                };
+                neighbor[c * 5 + a.index()] = if wall[target] { c } else { target } as u16;
+            }
+        }
+        let object_cell: Vec<u16> = scenario
+            .objects
+            .iter()
+            .map(|o| idx(o.x, o.y) as u16)
+            .collect();
+        let mut object_at = vec![NO_OBJECT; cells];
+        for (i, &c) in object_cell.iter().enumerate() {
+            object_at[c as usize] = i as u8;
+        }
+        let box_cell = idx(scenario.box_cell.x, scenario.box_cell.y) as u16;
+        let k = object_cell.len();
+        let goals: Vec<u16> = object_cell.iter().copied().chain([box_cell]).collect();
+        let mut dist = vec![u32::MAX; (k + 1) * cells];
+        for (g, &goal) in goals.iter().enumerate() {
+            let d = &mut dist[g * cells..(g + 1) * cells];
+            let mut queue = std::collections::VecDeque::from([goal as usize]);
+            d[goal as usize] = 0;
+            while let Some(c) = queue.pop_front() {
+                for a in 0..4 {
+                    let n = neighbor[c * 5 + a] as usize;
+                    if d[n] == u32::MAX {
+                        d[n] = d[c] + 1;
+                        queue.push_back(n);
+                    }
+                }
+            }
+        }
+        let beta = scenario.human_model.rationality;
+        let mut move_probs = vec![[0.0; 5]; (k + 1) * cells];
+        for g in 0..=k {
+            for c in 0..cells {
+                if wall[c] || dist[g * cells + c] == u32::MAX {
+                    continue;
+                }
+                let d = |a: usize| dist[g * cells + neighbor[c * 5 + a] as usize] as f64;
+                // Relative to the smallest distance, so that large β never underflows to an
+                // all-zero row.
+                let best = (0..5).map(d).fold(f64::INFINITY, f64::min);
+                let weights: [f64; 5] = std::array::from_fn(|a| (-beta * (d(a) - best)).exp());
+                let total: f64 = weights.iter().sum();
+                move_probs[g * cells + c] = weights.map(|wt| wt / total);
+            }
+        }
+        let rb = scenario.human_model.redraw_beta;
+        let mut redraw_weight = vec![0.0; k * cells];
+        for g in 0..k {
+            for c in 0..cells {
+                let d = dist[g * cells + c];
+                if d != u32::MAX {
+                    redraw_weight[g * cells + c] = (-rb * d as f64).exp();
+                }
+            }
+        }
+        Ok(Domain {
+            width: scenario.width,
+            scenario,
+            cells,
+            wall,
+            neighbor,
+            object_cell,
+            object_at,
+            box_cell,
+            dist,
+            move_probs,
+            redraw_weight,
+        })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The number of objects k.
+    #[inline]
+    pub fn objects(&self) -> usize {
+        self.object_cell.len()
+    }
+
+    /// The number of cells (walls included).
+    pub fn cells(&self) -> usize {
+        self.cells
+    }
+
+    /// The index of cell (x, y).
+    #[inline]
+    pub fn cell_index(&self, x: u16, y: u16) -> u16 {
+        y * self.width + x
+    }
+
+    /// The (x, y) of a cell index.
+    #[inline]
+    pub fn cell_xy(&self, c: u16) -> (u16, u16) {
+        (c % self.width, c / self.width)
+    }
+
+    /// Whether cell c is a wall.
+    pub fn is_wall(&self, c: u16) -> bool {
+        self.wall[c as usize]
+    }
+
+    /// The box's cell.
+    pub fn box_cell(&self) -> u16 {
+        self.box_cell
+    }
+
+    /// The place of object i.
+    pub fn object_cell(&self, i: usize) -> u16 {
+        self.object_cell[i]
+    }
+
+    /// next(c, a): the neighbour in direction a, or c itself for Wait or a move off the grid
+    /// or into a wall.
+    #[inline]
+    pub fn next_cell(&self, c: u16, a: Action) -> u16 {
+        self.neighbor[c as usize * 5 + a.index()]
+    }
+
+    /// d_g(c) to object `goal` (or to the box when `goal` is the number of objects).
+    #[inline]
+    pub fn distance(&self, goal: usize, c: u16) -> u32 {
+        self.dist[goal * self.cells + c as usize]
+    }
+
+    /// The initial x: both agents free at their starts, every object on the floor.
+    pub fn initial(&self) -> Observed {
+        let s = &self.scenario;
+        Observed::new(
+            self.cell_index(s.robot_start.x, s.robot_start.y),
+            self.cell_index(s.human_start.x, s.human_start.y),
+            &vec![Status::Floor; self.objects()],
+        )
+    }
+
+    /// Whether every object is boxed.
+    #[inline]
+    pub fn is_terminal(&self, x: Observed) -> bool {
+        x.all_boxed(self.objects())
+    }
+
+    /// Resolves one step from x, with `g` the human's intention at its start (used only to
+    /// judge `TookIntended`), in the design's order: human moves, robot moves, human picks
+    /// up or drops, robot picks up or drops, completion.
+    pub fn resolve(&self, x: Observed, g: Intention, a_r: Action, a_h: Action) -> (Observed, Events) {
+        let k = self.objects();
+        let mut ev = Events::NONE;
+        let mut x = x;
+        // 1. The human moves; into the robot's current cell it stays, blocked.
+        let h = x.human();
+        let target = self.next_cell(h, a_h);
+        let h = if target != h && target == x.robot() {
+            ev.insert(Event::HumanBlocked);
+            h
+        } else {
+            target
+        };
+        x = x.with_human(h);
+        // 2. The robot moves; off the grid or into a wall it bumps, into the human it collides.
+        let r = x.robot();
+        let target = self.next_cell(r, a_r);
+        let r = if a_r != Action::Wait && target == r {
+            ev.insert(Event::Bump);
+            r
+        } else if target == h && target != r {
+            ev.insert(Event::Collision);
+            r
+        } else {
+            target
+        };
+        x = x.with_robot(r);
+        // 3. The human picks up a floor object on its cell, or drops its load on the box.
+        let human_load = x.human_load(k);
+        let here = self.object_at[h as usize];
+        if human_load.is_none() && here != NO_OBJECT && x.status(here as usize) == Status::Floor {
+            x = x.with_status(here as usize, Status::Human);
+        } else if let Some(i) = human_load
+            && h == self.box_cell
+        {
+            x = x.with_status(i, Status::Boxed);
+            ev.insert(Event::DeliveredByHuman);
+        }
+        // 4. The robot likewise; taking the human's intended object is a conflict.
+        let robot_load = x.robot_load(k);
+        let here = self.object_at[r as usize];
+        if robot_load.is_none() && here != NO_OBJECT && x.status(here as usize) == Status::Floor {
+            x = x.with_status(here as usize, Status::Robot);
+            if g == Intention::Object(here) {
+                ev.insert(Event::TookIntended);
+            }
+        } else if let Some(i) = robot_load
+            && r == self.box_cell
+        {
+            x = x.with_status(i, Status::Boxed);
+            ev.insert(Event::DeliveredByRobot);
+        }
+        // 5. Completion, once: only a step that delivered can complete.
+        if (ev.contains(Event::DeliveredByHuman) || ev.contains(Event::DeliveredByRobot))
+            && x.all_boxed(k)
+        {
+            ev.insert(Event::Completed);
+        }
+        (x, ev)
+    }
+
+    /// The object the robot picked up in the step from x to x', if any. `resolve` raises
+    /// `TookIntended` exactly when this is the human's intention g.
+    #[inline]
+    pub fn robot_picked(&self, x: Observed, next: Observed) -> Option<usize> {
+        (0..self.objects())
+            .find(|&i| x.status(i) == Status::Floor && next.status(i) == Status::Robot)
+    }
+
+    /// The reward of a step's events: the sum of the scenario's constants.
+    #[inline]
+    pub fn reward(&self, ev: Events) -> f64 {
+        let r = &self.scenario.rewards;
+        let mut total = 0.0;
+        if ev.contains(Event::HumanBlocked) {
+            total += r.human_blocked;
+        }
+        if ev.contains(Event::Bump) {
+            total += r.bump;
+        }
+        if ev.contains(Event::Collision) {
+            total += r.collision;
+        }
+        if ev.contains(Event::TookIntended) {
+            total += r.took_intended;
+        }
+        if ev.contains(Event::DeliveredByHuman) {
+            total += r.deliver;
+        }
+        if ev.contains(Event::DeliveredByRobot) {
+            total += r.deliver;
+        }
+        if ev.contains(Event::Completed) {
+            total += r.complete;
+        }
+        total
+    }
+
+    /// The intentions consistent with x, as a bit per label: the held object while the
+    /// human holds one; otherwise each floor object and `none`. A terminal x has only `none`.
+    pub fn consistent_intentions(&self, x: Observed) -> u8 {
+        let k = self.objects();
+        match x.human_load(k) {
+            Some(i) => 1 << i,
+            None => x.floor_mask(k) | 1 << k,
+        }
+    }
+
+    /// The model's distribution of the human's action in x with intention g, in action
+    /// order: Boltzmann towards g (the box while holding), uniform for `none`.
+    #[inline]
+    pub fn human_action_probs(&self, x: Observed, g: Intention) -> [f64; 5] {
+        let k = self.objects();
+        match g {
+            Intention::None => [0.2; 5],
+            Intention::Object(i) => {
+                let goal = if x.status(i as usize) == Status::Human {
+                    k
+                } else {
+                    i as usize
+                };
+                self.move_probs[goal * self.cells + x.human() as usize]
+            }
+        }
+    }
+
+    /// The redraw distribution at the human's cell of x: each floor object g with weight
+    /// exp(-redraw_beta · d_g(c)) and `none` with weight `idle`; only `none` if no object is
+    /// on the floor.
+    pub fn redraw(&self, x: Observed) -> IntentionDist {
+        let k = self.objects();
+        let mut p = [0.0; MAX_LABELS];
+        let c = x.human() as usize;
+        let mut total = 0.0;
+        for (g, pg) in p.iter_mut().enumerate().take(k) {
+            if x.status(g) == Status::Floor {
+                *pg = self.redraw_weight[g * self.cells + c];
+                total += *pg;
+            }
+        }
+        if total == 0.0 {
+            p[k] = 1.0;
+            return p;
+        }
+        p[k] = self.scenario.human_model.idle;
+        total += p[k];
+        for q in &mut p[..=k] {
+            *q /= total;
+        }
+        p
+    }
+
+    /// The intention after a step with intention g that reached x', by the first rule that
+    /// matches: the object the human just picked up; the object it holds; a redraw if g is
+    /// an object no longer on the floor; otherwise g, or with probability `switch` a redraw.
+    ///
+    /// Only the intention g and the x' reached matter: rules 1 and 2 both give the object
+    /// the human holds in x'.
+    pub fn next_intention(&self, g: Intention, next: Observed) -> IntentionDist {
+        let k = self.objects();
+        let mut p = [0.0; MAX_LABELS];
+        if let Some(i) = next.human_load(k) {
+            p[i] = 1.0;
+            return p;
+        }
+        match g {
+            Intention::Object(i) if next.status(i as usize) != Status::Floor => self.redraw(next),
+            _ => {
+                let switch = self.scenario.human_model.switch;
+                let mut p = if switch > 0.0 {
+                    let mut r = self.redraw(next);
+                    for q in &mut r {
+                        *q *= switch;
+                    }
+                    r
+                } else {
+                    p
+                };
+                p[g.label(k)] += 1.0 - switch;
+                p
+            }
+        }
+    }
+
+    /// The initial distribution of the intention: the redraw at the human's start.
+    pub fn initial_intention(&self) -> IntentionDist {
+        self.redraw(self.initial())
+    }
+}

@@ -1,0 +1,18 @@
+//! The arranging-objects domain of Karami, Jeanpierre & Mouaddib (ICTAI 2009).
+//!
+//! A robot and a human gather objects into a box without a shared plan. The robot sees
+//! both agents and every object (the observed part x) but not the human's intention (the
+//! hidden part y). [`Domain::resolve`] is the one step function of the design; the model
+//! builders turn it into a sparse `tandem_pomdp::Momdp`.
+
+mod build;
+mod domain;
+mod scenario;
+mod space;
+mod state;
+
+pub use build::{ACTIONS, DomainModel, ModelStats, action_names};
+pub use domain::{Domain, IntentionDist, MAX_LABELS};
+pub use scenario::{Cell, HumanModelParams, MAX_OBJECTS, MAX_SIDE, Rewards, Scenario, ScenarioError};
+pub use space::StateSpace;
+pub use state::{Action, Event, Events, Intention, Observed, Status};

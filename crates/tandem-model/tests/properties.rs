@@ -1,0 +1,97 @@
+//! Properties over random valid scenarios (small grids, random walls and objects): for
+//! every reachable state, the invariants of the design hold.
+
+use proptest::prelude::*;
+use tandem_model::{Action, Cell, DomainModel, Intention, Scenario, Status};
+
+prop_compose! {
+    /// A small random scenario; most are valid, the rest are rejected by validation.
+    fn scenario()(w in 2u16..5, h in 1u16..4)
+        (cells in prop::collection::vec((0..w, 0..h), 4..9),
+         walls in prop::collection::vec((0..w, 0..h), 0..3),
+         objects in 1usize..3,
+         switch in prop_oneof![Just(0.0), 0.0f64..0.3],
+         idle in prop_oneof![Just(0.0), 0.0f64..0.5],
+         rationality in 0.0f64..5.0,
+         w in Just(w), h in Just(h))
+        -> Option<Scenario>
+    {
+        let mut distinct: Vec<Cell> = Vec::new();
+        for (x, y) in cells {
+            let c = Cell::new(x, y);
+            if !distinct.contains(&c) {
+                distinct.push(c);
+            }
+        }
+        if distinct.len() < objects + 3 {
+            return None;
+        }
+        let mut s = Scenario::grid(3);
+        s.name = "random".into();
+        s.width = w;
+        s.height = h;
+        s.box_cell = distinct[0];
+        s.robot_start = distinct[1];
+        s.human_start = distinct[2];
+        s.objects = distinct[3..3 + objects].to_vec();
+        s.walls = walls
+            .into_iter()
+            .map(|(x, y)| Cell::new(x, y))
+            .filter(|c| !distinct[..3 + objects].contains(c))
+            .collect();
+        s.human_model.switch = switch;
+        s.human_model.idle = idle;
+        s.human_model.rationality = rationality;
+        s.validate().ok().map(|_| s)
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn every_reachable_state_keeps_the_invariants(s in scenario()) {
+        let Some(s) = s else { return Ok(()) };
+        let dm = DomainModel::new(s).unwrap();
+        let (d, sp) = (dm.domain(), dm.space());
+        let k = d.objects();
+        let m = dm.momdp();
+        prop_assert_eq!(m.num_states(), sp.num_states());
+        for s in 0..sp.num_states() {
+            let (x, g) = sp.decode(s);
+            prop_assert_eq!(sp.state(x, g), Some(s));
+            let xv = sp.observed(x);
+            prop_assert_eq!(sp.index_of(xv), Some(x));
+            // The two agents never share a cell, and never stand on a wall.
+            prop_assert_ne!(xv.robot(), xv.human());
+            prop_assert!(!d.is_wall(xv.robot()) && !d.is_wall(xv.human()));
+            // At most one load each; the intention is consistent with x.
+            let held_by = |who| (0..k).filter(|&i| xv.status(i) == who).count();
+            prop_assert!(held_by(Status::Robot) <= 1 && held_by(Status::Human) <= 1);
+            prop_assert!(d.consistent_intentions(xv) & (1 << g.label(k)) != 0);
+            if d.is_terminal(xv) {
+                prop_assert_eq!(g, Intention::None);
+            }
+            for a in 0..5 {
+                let (next, p) = m.successors(s, a);
+                let total: f64 = p.iter().sum();
+                prop_assert!((total - 1.0).abs() < 1e-12);
+                prop_assert!(p.iter().all(|&q| q > 0.0));
+                if d.is_terminal(xv) {
+                    prop_assert_eq!(next, &[s as u32][..]);
+                    prop_assert_eq!(m.reward(s, a), 0.0);
+                }
+            }
+            // Every step from x: no shared cell, no swap.
+            if !d.is_terminal(xv) {
+                for a_r in Action::ALL {
+                    for a_h in Action::ALL {
+                        let (n, _) = d.resolve(xv, g, a_r, a_h);
+                        prop_assert_ne!(n.robot(), n.human());
+                        prop_assert!(!(n.robot() == xv.human() && n.human() == xv.robot()));
+                    }
+                }
+            }
+        }
+    }
+}

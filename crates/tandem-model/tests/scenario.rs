@@ -1,0 +1,110 @@
+//! Scenarios: the embedded ones, TOML in and out, and every validation error with its
+//! message.
+
+use tandem_model::{Cell, Scenario, ScenarioError};
+
+#[test]
+fn embedded_scenarios_are_paper_and_grid_3_to_12() {
+    let names = Scenario::embedded_names();
+    assert_eq!(names[0], "paper");
+    assert_eq!(names[1..], (3..=12).map(|n| format!("grid-{n}")).collect::<Vec<_>>());
+    for name in &names {
+        let s = Scenario::embedded(name).unwrap();
+        s.validate().unwrap();
+    }
+    let paper = Scenario::embedded("paper").unwrap();
+    let grid5 = Scenario::embedded("grid-5").unwrap();
+    assert_eq!(Scenario { name: "grid-5".into(), ..paper }, grid5);
+}
+
+#[test]
+fn grid_n_follows_the_design() {
+    let s = Scenario::grid(7);
+    assert_eq!((s.width, s.height), (7, 7));
+    assert!(s.walls.is_empty());
+    assert_eq!(s.box_cell, Cell::new(3, 3));
+    assert_eq!(s.objects, vec![Cell::new(0, 0), Cell::new(6, 0), Cell::new(0, 6)]);
+    assert_eq!(s.robot_start, Cell::new(6, 6));
+    assert_eq!(s.human_start, Cell::new(3, 0));
+    assert_eq!(s.discount, 0.95);
+    assert_eq!(s.horizon, 200);
+}
+
+#[test]
+fn toml_round_trips_and_the_paper_scenario_reads_as_documented() {
+    let paper = Scenario::embedded("paper").unwrap();
+    let text = paper.to_toml();
+    assert_eq!(Scenario::from_toml(&text).unwrap(), paper);
+    insta::assert_snapshot!(text);
+}
+
+#[test]
+fn unknown_keys_and_bad_toml_are_errors_with_their_place() {
+    let text = Scenario::embedded("paper").unwrap().to_toml();
+    let typo = text.replace("switch =", "swich =");
+    let e = Scenario::from_toml(&typo).unwrap_err().to_string();
+    assert!(e.contains("unknown field `swich`"), "{e}");
+    assert!(e.contains("line"), "{e}");
+    let missing = text.replace("horizon = 200\n", "");
+    let e = Scenario::from_toml(&missing).unwrap_err().to_string();
+    assert!(e.contains("missing field `horizon`"), "{e}");
+    let broken = text.replace("width = 5", "width = = 5");
+    let e = Scenario::from_toml(&broken).unwrap_err().to_string();
+    assert!(e.contains("line 2"), "{e}");
+}
+
+/// The validation message for a modified `paper`.
+fn error(change: impl FnOnce(&mut Scenario)) -> String {
+    let mut s = Scenario::embedded("paper").unwrap();
+    change(&mut s);
+    match s.validate() {
+        Ok(()) => panic!("accepted an invalid scenario: {s:?}"),
+        Err(e @ ScenarioError::Invalid { .. }) => e.to_string(),
+        Err(e) => panic!("unexpected kind of error: {e}"),
+    }
+}
+
+#[test]
+fn every_validation_error_names_its_field() {
+    let cases: Vec<(&str, String)> = vec![
+        ("object outside the grid", error(|s| s.objects[2] = Cell::new(5, 1))),
+        ("object on a wall", error(|s| s.walls = vec![Cell::new(4, 0)])),
+        ("object on the box", error(|s| s.objects[1] = Cell::new(2, 2))),
+        ("object on another object", error(|s| s.objects[2] = Cell::new(0, 0))),
+        ("object on the robot's start", error(|s| s.objects[1] = Cell::new(4, 4))),
+        ("object on the human's start", error(|s| s.objects[0] = Cell::new(2, 0))),
+        ("robot start on a wall", error(|s| s.walls = vec![Cell::new(4, 4)])),
+        ("human start on a wall", error(|s| s.walls = vec![Cell::new(2, 0)])),
+        ("starts on the same cell", error(|s| s.human_start = Cell::new(4, 4))),
+        ("box outside the grid", error(|s| s.box_cell = Cell::new(9, 9))),
+        ("wall outside the grid", error(|s| s.walls = vec![Cell::new(0, 7)])),
+        ("no objects", error(|s| s.objects.clear())),
+        ("seven objects", error(|s| s.objects = (0..5).map(|x| Cell::new(x, 1)).chain([Cell::new(0, 3), Cell::new(1, 3)]).collect())),
+        ("object unreachable", error(|s| s.walls = vec![Cell::new(1, 0), Cell::new(0, 1)])),
+        ("box unreachable", error(|s| s.walls = vec![Cell::new(2, 1), Cell::new(1, 2), Cell::new(3, 2), Cell::new(2, 3)])),
+        ("negative rationality", error(|s| s.human_model.rationality = -1.0)),
+        ("negative redraw beta", error(|s| s.human_model.redraw_beta = -0.5)),
+        ("negative idle weight", error(|s| s.human_model.idle = -0.1)),
+        ("switch above 1", error(|s| s.human_model.switch = 1.5)),
+        ("discount of 1", error(|s| s.discount = 1.0)),
+        ("negative discount", error(|s| s.discount = -0.1)),
+        ("horizon of 0", error(|s| s.horizon = 0)),
+        ("reward not finite", error(|s| s.rewards.collision = f64::NAN)),
+        ("empty grid", error(|s| s.width = 0)),
+    ];
+    let report: String = cases
+        .iter()
+        .map(|(name, msg)| format!("{name}:\n    {msg}\n"))
+        .collect();
+    insta::assert_snapshot!(report);
+}
+
+#[test]
+fn an_unknown_embedded_name_lists_the_known_ones() {
+    let e = Scenario::embedded("grid-13").unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "unknown scenario `grid-13` (embedded: paper, grid-3, grid-4, grid-5, grid-6, grid-7, \
+         grid-8, grid-9, grid-10, grid-11, grid-12)"
+    );
+}
