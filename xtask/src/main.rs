@@ -1,27 +1,149 @@
 //! `cargo xtask`: the project's automation, written in Rust.
 //!
-//! - `cargo xtask lint`: `cargo fmt --check` and `cargo clippy -D warnings` over the workspace,
-//!   the checks every commit must pass.
+//! - `cargo xtask reproduce [--check]`: regenerates the paper's Figure 2 and Figure 3 data
+//!   in `fixtures/` (`fig2.json`, `fig2-timings.json`, `fig3.json`) and their plots
+//!   (`fig2.svg`, `fig3.svg`); with `--check`, recomputes the data and fails with a diff
+//!   when a committed fixture is stale, writing nothing.
+//! - `cargo xtask lint`: `cargo fmt --check` and `cargo clippy -D warnings` over the
+//!   workspace, the checks every commit must pass.
 
+use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
+use std::time::Instant;
+
+use xtask::figures::{Fig2Config, Fig3Config, PeakMemory, fig2, fig3};
+use xtask::fixtures::{diff, fixture_text};
+use xtask::plot::{fig2_svg, fig3_svg};
+
+const USAGE: &str = "usage: cargo xtask <task>
+
+tasks:
+  reproduce [--check]   regenerate the paper's Figure 2 and 3 data and plots in fixtures/;
+                        --check recomputes the data and fails if a committed fixture is stale
+  lint                  cargo fmt --check and cargo clippy -D warnings";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("lint") => lint(),
-        Some(other) => {
-            eprintln!("error: unknown task `{other}`\n\n{USAGE}");
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    match args.as_slice() {
+        ["reproduce"] => reproduce(false),
+        ["reproduce", "--check"] => reproduce(true),
+        ["lint"] => lint(),
+        [] => {
+            eprintln!("{USAGE}");
             ExitCode::from(2)
         }
-        None => {
-            eprintln!("{USAGE}");
+        other => {
+            eprintln!(
+                "error: unknown task or flags `{}`\n\n{USAGE}",
+                other.join(" ")
+            );
             ExitCode::from(2)
         }
     }
 }
 
-const USAGE: &str =
-    "usage: cargo xtask <task>\n\ntasks:\n  lint    cargo fmt --check and cargo clippy -D warnings";
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives in the workspace")
+        .to_path_buf()
+}
+
+/// The process's peak resident set, reset between stages through `/proc/self/clear_refs`
+/// (Linux); `None` elsewhere.
+struct ProcPeak;
+
+impl PeakMemory for ProcPeak {
+    fn reset(&mut self) {
+        let _ = std::fs::write("/proc/self/clear_refs", "5");
+    }
+    fn read(&mut self) -> Option<u64> {
+        let status = std::fs::read_to_string("/proc/self/status").ok()?;
+        let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+        let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+        Some(kb * 1024)
+    }
+}
+
+/// Writes `text` to `path` through a temporary file and a rename.
+fn write(path: &Path, text: &str) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, path)
+}
+
+fn reproduce(check: bool) -> ExitCode {
+    let dir = root().join("fixtures");
+    let started = Instant::now();
+    let log = |figure: &str, msg: &str| {
+        eprintln!(
+            "[{:>6.1} s] {figure}: {msg}",
+            started.elapsed().as_secs_f64()
+        )
+    };
+    let t2 = Instant::now();
+    let (f2, timings) = fig2(&Fig2Config::full(), &mut ProcPeak, &mut |m| {
+        log("figure 2", m)
+    });
+    eprintln!("figure 2 computed in {:.1} s", t2.elapsed().as_secs_f64());
+    let t3 = Instant::now();
+    let f3 = fig3(&Fig3Config::full(), &mut |m| log("figure 3", m));
+    eprintln!("figure 3 computed in {:.1} s", t3.elapsed().as_secs_f64());
+    let fixtures = [
+        ("fig2.json", fixture_text(&f2)),
+        ("fig3.json", fixture_text(&f3)),
+    ];
+    if check {
+        let mut stale = false;
+        for (name, text) in &fixtures {
+            let path = dir.join(name);
+            let committed = std::fs::read_to_string(&path).unwrap_or_default();
+            if let Some(d) = diff(&committed, text, 40) {
+                eprintln!("STALE: fixtures/{name} differs from what the code computes now:\n{d}");
+                stale = true;
+            } else {
+                eprintln!("ok: fixtures/{name} is up to date");
+            }
+        }
+        return if stale {
+            eprintln!("run `cargo xtask reproduce` and review the change");
+            ExitCode::FAILURE
+        } else {
+            ExitCode::SUCCESS
+        };
+    }
+    let plots = match (fig2_svg(&f2, &timings), fig3_svg(&f3)) {
+        (Ok(a), Ok(b)) => [("fig2.svg", a), ("fig3.svg", b)],
+        (Err(e), _) | (_, Err(e)) => {
+            eprintln!("error: cannot draw the figures: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!("error: cannot create {}: {e}", dir.display());
+        return ExitCode::FAILURE;
+    }
+    let timings_text = fixture_text(&timings);
+    let all = fixtures
+        .iter()
+        .chain(plots.iter())
+        .map(|(n, t)| (*n, t.as_str()))
+        .chain(std::iter::once((
+            "fig2-timings.json",
+            timings_text.as_str(),
+        )));
+    for (name, text) in all {
+        let path = dir.join(name);
+        if let Err(e) = write(&path, text) {
+            eprintln!("error: cannot write {}: {e}", path.display());
+            return ExitCode::FAILURE;
+        }
+        eprintln!("wrote fixtures/{name}");
+    }
+    eprintln!("reproduced in {:.1} s", started.elapsed().as_secs_f64());
+    ExitCode::SUCCESS
+}
 
 fn lint() -> ExitCode {
     let steps: [&[&str]; 2] = [

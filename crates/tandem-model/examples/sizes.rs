@@ -7,7 +7,10 @@ use std::time::Instant;
 use tandem_model::{DomainModel, Scenario};
 
 fn main() {
-    let args: Vec<u16> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    let args: Vec<u16> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
     let (lo, hi) = (*args.first().unwrap_or(&3), *args.get(1).unwrap_or(&8));
     println!("grid    |X|       |S|   transitions  B/trans  enumerate  build   mmdp");
     for n in lo..=hi {

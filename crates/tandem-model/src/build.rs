@@ -127,7 +127,8 @@ impl DomainModel {
                             p += buf[i].1;
                             i += 1;
                         }
-                        rows.push(col, p);
+                        // Summing the five human moves may round just above 1.
+                        rows.push(col, p.min(1.0));
                     }
                     rows.end_row();
                     rewards[s * ACTIONS + a_r] = r;
@@ -241,7 +242,9 @@ impl DomainModel {
     pub fn named_momdp(&self) -> Momdp {
         let mut m = self.momdp();
         let sp = &self.space;
-        let xs: Vec<String> = (0..sp.num_observed()).map(|x| self.observed_name(x)).collect();
+        let xs: Vec<String> = (0..sp.num_observed())
+            .map(|x| self.observed_name(x))
+            .collect();
         let states: Vec<String> = (0..sp.num_states())
             .map(|s| {
                 let (x, g) = sp.decode(s);

@@ -212,7 +212,13 @@ impl Domain {
     /// Resolves one step from x, with `g` the human's intention at its start (used only to
     /// judge `TookIntended`), in the design's order: human moves, robot moves, human picks
     /// up or drops, robot picks up or drops, completion.
-    pub fn resolve(&self, x: Observed, g: Intention, a_r: Action, a_h: Action) -> (Observed, Events) {
+    pub fn resolve(
+        &self,
+        x: Observed,
+        g: Intention,
+        a_r: Action,
+        a_h: Action,
+    ) -> (Observed, Events) {
         let k = self.objects();
         let mut ev = Events::NONE;
         let mut x = x;

@@ -13,6 +13,8 @@ mod state;
 
 pub use build::{ACTIONS, DomainModel, ModelStats, action_names};
 pub use domain::{Domain, IntentionDist, MAX_LABELS};
-pub use scenario::{Cell, HumanModelParams, MAX_OBJECTS, MAX_SIDE, Rewards, Scenario, ScenarioError};
+pub use scenario::{
+    Cell, HumanModelParams, MAX_OBJECTS, MAX_SIDE, Rewards, Scenario, ScenarioError,
+};
 pub use space::StateSpace;
 pub use state::{Action, Event, Events, Intention, Observed, Status};

@@ -192,7 +192,9 @@ impl Scenario {
             s.name = "paper".to_string();
             return Ok(s);
         }
-        if let Some(n) = name.strip_prefix("grid-").and_then(|n| n.parse::<u16>().ok())
+        if let Some(n) = name
+            .strip_prefix("grid-")
+            .and_then(|n| n.parse::<u16>().ok())
             && (3..=12).contains(&n)
         {
             return Ok(Scenario::grid(n));
@@ -220,10 +222,7 @@ impl Scenario {
         if c.x >= self.width || c.y >= self.height {
             return Err(invalid(
                 field,
-                format!(
-                    "{c} is outside the {}×{} grid",
-                    self.width, self.height
-                ),
+                format!("{c} is outside the {}×{} grid", self.width, self.height),
             ));
         }
         if self.walls.contains(&c) {
@@ -234,8 +233,7 @@ impl Scenario {
 
     /// Checks every constraint of the design; the error names the field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        if self.width == 0 || self.height == 0 || self.width > MAX_SIDE || self.height > MAX_SIDE
-        {
+        if self.width == 0 || self.height == 0 || self.width > MAX_SIDE || self.height > MAX_SIDE {
             return Err(invalid(
                 if self.width == 0 || self.width > MAX_SIDE {
                     "width"
@@ -281,28 +279,21 @@ impl Scenario {
                 return Err(invalid(field, format!("{o} is also objects[{j}]")));
             }
             if o == self.robot_start {
-                return Err(invalid(
-                    "robot_start",
-                    format!("{o} holds objects[{i}]"),
-                ));
+                return Err(invalid("robot_start", format!("{o} holds objects[{i}]")));
             }
             if o == self.human_start {
-                return Err(invalid(
-                    "human_start",
-                    format!("{o} holds objects[{i}]"),
-                ));
+                return Err(invalid("human_start", format!("{o} holds objects[{i}]")));
             }
         }
         let reach_robot = self.reachable_from(self.robot_start);
         let reach_human = self.reachable_from(self.human_start);
         let idx = |c: Cell| c.y as usize * self.width as usize + c.x as usize;
-        let targets =
-            std::iter::once(("box".to_string(), self.box_cell)).chain(
-                self.objects
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &o)| (format!("objects[{i}]"), o)),
-            );
+        let targets = std::iter::once(("box".to_string(), self.box_cell)).chain(
+            self.objects
+                .iter()
+                .enumerate()
+                .map(|(i, &o)| (format!("objects[{i}]"), o)),
+        );
         for (field, c) in targets {
             for (who, reach) in [("robot", &reach_robot), ("human", &reach_human)] {
                 if !reach[idx(c)] {

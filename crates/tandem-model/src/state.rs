@@ -169,7 +169,12 @@ impl Observed {
 
 impl fmt::Debug for Observed {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "Observed(robot {}, human {}, [", self.robot(), self.human())?;
+        write!(
+            f,
+            "Observed(robot {}, human {}, [",
+            self.robot(),
+            self.human()
+        )?;
         for i in 0..crate::scenario::MAX_OBJECTS {
             write!(f, "{}", ["f", "r", "h", "b"][self.status(i) as usize])?;
         }

@@ -40,7 +40,11 @@ fn check(
     expected: &[Event],
 ) {
     let (next, ev) = d.resolve(x, g, a_r, a_h);
-    assert_eq!(next, at(d, robot, human, statuses), "cells or statuses after {a_r}/{a_h}");
+    assert_eq!(
+        next,
+        at(d, robot, human, statuses),
+        "cells or statuses after {a_r}/{a_h}"
+    );
     assert_eq!(ev, events(expected), "events after {a_r}/{a_h}");
     assert_ne!(next.robot(), next.human(), "the agents share a cell");
 }
@@ -49,19 +53,79 @@ fn check(
 fn plain_moves_raise_no_event() {
     let d = paper(&[]);
     let x = at(&d, [4, 4], [2, 0], &FLOOR);
-    check(&d, x, Intention::None, North, East, [4, 3], [3, 0], &FLOOR, &[]);
-    check(&d, x, Intention::None, Wait, Wait, [4, 4], [2, 0], &FLOOR, &[]);
+    check(
+        &d,
+        x,
+        Intention::None,
+        North,
+        East,
+        [4, 3],
+        [3, 0],
+        &FLOOR,
+        &[],
+    );
+    check(
+        &d,
+        x,
+        Intention::None,
+        Wait,
+        Wait,
+        [4, 4],
+        [2, 0],
+        &FLOOR,
+        &[],
+    );
 }
 
 #[test]
 fn the_robot_bumps_into_the_edge_and_into_walls() {
     let d = paper(&[[3, 4]]);
     let x = at(&d, [4, 4], [2, 0], &FLOOR);
-    check(&d, x, Intention::None, South, Wait, [4, 4], [2, 0], &FLOOR, &[Event::Bump]);
-    check(&d, x, Intention::None, East, Wait, [4, 4], [2, 0], &FLOOR, &[Event::Bump]);
-    check(&d, x, Intention::None, West, Wait, [4, 4], [2, 0], &FLOOR, &[Event::Bump]);
+    check(
+        &d,
+        x,
+        Intention::None,
+        South,
+        Wait,
+        [4, 4],
+        [2, 0],
+        &FLOOR,
+        &[Event::Bump],
+    );
+    check(
+        &d,
+        x,
+        Intention::None,
+        East,
+        Wait,
+        [4, 4],
+        [2, 0],
+        &FLOOR,
+        &[Event::Bump],
+    );
+    check(
+        &d,
+        x,
+        Intention::None,
+        West,
+        Wait,
+        [4, 4],
+        [2, 0],
+        &FLOOR,
+        &[Event::Bump],
+    );
     // The human against an edge just stays, without an event.
-    check(&d, x, Intention::None, Wait, North, [4, 4], [2, 0], &FLOOR, &[]);
+    check(
+        &d,
+        x,
+        Intention::None,
+        Wait,
+        North,
+        [4, 4],
+        [2, 0],
+        &FLOOR,
+        &[],
+    );
 }
 
 #[test]
@@ -69,7 +133,17 @@ fn the_human_is_blocked_by_the_robots_current_cell() {
     let d = paper(&[]);
     let x = at(&d, [2, 1], [2, 0], &FLOOR);
     // The robot leaves, but the human moved first into where it was.
-    check(&d, x, Intention::None, East, South, [3, 1], [2, 0], &FLOOR, &[Event::HumanBlocked]);
+    check(
+        &d,
+        x,
+        Intention::None,
+        East,
+        South,
+        [3, 1],
+        [2, 0],
+        &FLOOR,
+        &[Event::HumanBlocked],
+    );
 }
 
 #[test]
@@ -77,7 +151,17 @@ fn the_robot_collides_with_the_humans_new_cell_and_they_never_swap() {
     let d = paper(&[]);
     let x = at(&d, [2, 2], [2, 0], &FLOOR);
     // The human steps to (2, 1), the robot tries the same cell.
-    check(&d, x, Intention::None, North, South, [2, 2], [2, 1], &FLOOR, &[Event::Collision]);
+    check(
+        &d,
+        x,
+        Intention::None,
+        North,
+        South,
+        [2, 2],
+        [2, 1],
+        &FLOOR,
+        &[Event::Collision],
+    );
     // Swapping: the human is blocked by the robot, then the robot collides with the human.
     let x = at(&d, [2, 1], [2, 0], &FLOOR);
     check(
@@ -93,7 +177,17 @@ fn the_robot_collides_with_the_humans_new_cell_and_they_never_swap() {
     );
     // Following: the robot may take the cell the human just left.
     let x = at(&d, [2, 1], [2, 0], &FLOOR);
-    check(&d, x, Intention::None, North, East, [2, 0], [3, 0], &FLOOR, &[]);
+    check(
+        &d,
+        x,
+        Intention::None,
+        North,
+        East,
+        [2, 0],
+        [3, 0],
+        &FLOOR,
+        &[],
+    );
 }
 
 #[test]
@@ -101,9 +195,39 @@ fn picking_up_the_intended_object_is_a_conflict_any_other_is_not() {
     let d = paper(&[]);
     let x = at(&d, [1, 0], [2, 0], &FLOOR);
     let taken = [Status::Robot, Status::Floor, Status::Floor];
-    check(&d, x, Intention::Object(0), West, East, [0, 0], [3, 0], &taken, &[Event::TookIntended]);
-    check(&d, x, Intention::Object(1), West, East, [0, 0], [3, 0], &taken, &[]);
-    check(&d, x, Intention::None, West, East, [0, 0], [3, 0], &taken, &[]);
+    check(
+        &d,
+        x,
+        Intention::Object(0),
+        West,
+        East,
+        [0, 0],
+        [3, 0],
+        &taken,
+        &[Event::TookIntended],
+    );
+    check(
+        &d,
+        x,
+        Intention::Object(1),
+        West,
+        East,
+        [0, 0],
+        [3, 0],
+        &taken,
+        &[],
+    );
+    check(
+        &d,
+        x,
+        Intention::None,
+        West,
+        East,
+        [0, 0],
+        [3, 0],
+        &taken,
+        &[],
+    );
 }
 
 #[test]
@@ -111,8 +235,28 @@ fn the_human_picks_up_whatever_floor_object_it_steps_on() {
     let d = paper(&[]);
     let x = at(&d, [4, 4], [1, 0], &FLOOR);
     let held = [Status::Human, Status::Floor, Status::Floor];
-    check(&d, x, Intention::Object(2), Wait, West, [4, 4], [0, 0], &held, &[]);
-    check(&d, x, Intention::None, Wait, West, [4, 4], [0, 0], &held, &[]);
+    check(
+        &d,
+        x,
+        Intention::Object(2),
+        Wait,
+        West,
+        [4, 4],
+        [0, 0],
+        &held,
+        &[],
+    );
+    check(
+        &d,
+        x,
+        Intention::None,
+        Wait,
+        West,
+        [4, 4],
+        [0, 0],
+        &held,
+        &[],
+    );
 }
 
 #[test]
@@ -125,7 +269,12 @@ fn a_loaded_agent_walks_over_floor_objects_and_drops_on_the_box() {
     assert_eq!(next, at(&d, [1, 4], [4, 0], &statuses));
     assert!(ev.is_empty());
     // Each agent delivers.
-    let x = at(&d, [2, 3], [2, 1], &[Status::Human, Status::Robot, Status::Floor]);
+    let x = at(
+        &d,
+        [2, 3],
+        [2, 1],
+        &[Status::Human, Status::Robot, Status::Floor],
+    );
     check(
         &d,
         x,
@@ -137,7 +286,12 @@ fn a_loaded_agent_walks_over_floor_objects_and_drops_on_the_box() {
         &[Status::Boxed, Status::Robot, Status::Floor],
         &[Event::DeliveredByHuman],
     );
-    let x = at(&d, [2, 3], [0, 0], &[Status::Boxed, Status::Robot, Status::Floor]);
+    let x = at(
+        &d,
+        [2, 3],
+        [0, 0],
+        &[Status::Boxed, Status::Robot, Status::Floor],
+    );
     check(
         &d,
         x,
@@ -154,11 +308,31 @@ fn a_loaded_agent_walks_over_floor_objects_and_drops_on_the_box() {
 #[test]
 fn the_last_delivery_completes_the_mission_once() {
     let d = paper(&[]);
-    let x = at(&d, [2, 3], [0, 0], &[Status::Boxed, Status::Robot, Status::Boxed]);
+    let x = at(
+        &d,
+        [2, 3],
+        [0, 0],
+        &[Status::Boxed, Status::Robot, Status::Boxed],
+    );
     let done = [Status::Boxed; 3];
-    check(&d, x, Intention::None, North, Wait, [2, 2], [0, 0], &done, &[Event::DeliveredByRobot, Event::Completed]);
+    check(
+        &d,
+        x,
+        Intention::None,
+        North,
+        Wait,
+        [2, 2],
+        [0, 0],
+        &done,
+        &[Event::DeliveredByRobot, Event::Completed],
+    );
     // Both deliver in the same step: two deliveries, one completion.
-    let x = at(&d, [2, 3], [2, 1], &[Status::Human, Status::Robot, Status::Boxed]);
+    let x = at(
+        &d,
+        [2, 3],
+        [2, 1],
+        &[Status::Human, Status::Robot, Status::Boxed],
+    );
     let (next, ev) = d.resolve(x, Intention::Object(0), North, South);
     // The human takes the box first, so the robot collides and only the human delivers.
     assert_eq!(ev, events(&[Event::Collision, Event::DeliveredByHuman]));
@@ -175,10 +349,17 @@ fn rewards_sum_the_constants_of_the_events() {
     assert_eq!(d.reward(events(&[])), 0.0);
     assert_eq!(d.reward(events(&[Event::Bump, Event::HumanBlocked])), -21.0);
     assert_eq!(
-        d.reward(events(&[Event::DeliveredByHuman, Event::DeliveredByRobot, Event::Completed])),
+        d.reward(events(&[
+            Event::DeliveredByHuman,
+            Event::DeliveredByRobot,
+            Event::Completed
+        ])),
         70.0
     );
-    assert_eq!(d.reward(events(&[Event::Collision, Event::TookIntended])), -100.0);
+    assert_eq!(
+        d.reward(events(&[Event::Collision, Event::TookIntended])),
+        -100.0
+    );
 }
 
 #[test]
@@ -188,15 +369,37 @@ fn boltzmann_probabilities_of_one_state_by_hand() {
     let d = paper(&[]);
     let x = at(&d, [4, 4], [2, 0], &FLOOR);
     let p = d.human_action_probs(x, Intention::Object(0));
-    let w = [(-4.0f64).exp(), (-6.0f64).exp(), (-6.0f64).exp(), (-2.0f64).exp(), (-4.0f64).exp()];
+    let w = [
+        (-4.0f64).exp(),
+        (-6.0f64).exp(),
+        (-6.0f64).exp(),
+        (-2.0f64).exp(),
+        (-4.0f64).exp(),
+    ];
     let total: f64 = w.iter().sum();
     for a in 0..5 {
-        assert!((p[a] - w[a] / total).abs() < 1e-15, "action {a}: {} vs {}", p[a], w[a] / total);
+        assert!(
+            (p[a] - w[a] / total).abs() < 1e-15,
+            "action {a}: {} vs {}",
+            p[a],
+            w[a] / total
+        );
     }
     // Holding an object, the goal is the box at (2, 2): distances 2, 1, 3, 3, 2.
-    let held = at(&d, [4, 4], [2, 0], &[Status::Human, Status::Floor, Status::Floor]);
+    let held = at(
+        &d,
+        [4, 4],
+        [2, 0],
+        &[Status::Human, Status::Floor, Status::Floor],
+    );
     let p = d.human_action_probs(held, Intention::Object(0));
-    let w = [(-4.0f64).exp(), (-2.0f64).exp(), (-6.0f64).exp(), (-6.0f64).exp(), (-4.0f64).exp()];
+    let w = [
+        (-4.0f64).exp(),
+        (-2.0f64).exp(),
+        (-6.0f64).exp(),
+        (-6.0f64).exp(),
+        (-4.0f64).exp(),
+    ];
     let total: f64 = w.iter().sum();
     for a in 0..5 {
         assert!((p[a] - w[a] / total).abs() < 1e-15);
@@ -217,7 +420,12 @@ fn the_redraw_weighs_floor_objects_by_distance_and_none_by_idle() {
         assert!((p[label] - wl / total).abs() < 1e-15);
     }
     // With no object left on the floor, only `none`.
-    let x = at(&d, [4, 4], [2, 0], &[Status::Boxed, Status::Robot, Status::Boxed]);
+    let x = at(
+        &d,
+        [4, 4],
+        [2, 0],
+        &[Status::Boxed, Status::Robot, Status::Boxed],
+    );
     assert_eq!(d.redraw(x)[3], 1.0);
     assert_eq!(d.redraw(x)[..3], [0.0; 3]);
 }
@@ -227,12 +435,25 @@ fn the_intention_follows_the_first_rule_that_matches() {
     let d = paper(&[]);
     let k = 3;
     // 1-2. Holding (just picked up, or still carrying): that object.
-    let holding = at(&d, [4, 4], [0, 0], &[Status::Human, Status::Floor, Status::Floor]);
+    let holding = at(
+        &d,
+        [4, 4],
+        [0, 0],
+        &[Status::Human, Status::Floor, Status::Floor],
+    );
     let p = d.next_intention(Intention::Object(2), holding);
     assert_eq!(p[0], 1.0);
     // 3. The intended object was taken by the robot: a redraw at the human's cell.
-    let taken = at(&d, [0, 0], [2, 0], &[Status::Robot, Status::Floor, Status::Floor]);
-    assert_eq!(d.next_intention(Intention::Object(0), taken), d.redraw(taken));
+    let taken = at(
+        &d,
+        [0, 0],
+        [2, 0],
+        &[Status::Robot, Status::Floor, Status::Floor],
+    );
+    assert_eq!(
+        d.next_intention(Intention::Object(0), taken),
+        d.redraw(taken)
+    );
     // 4. Still on the floor: kept with 1 - switch, redrawn with switch.
     let x = at(&d, [4, 4], [2, 0], &FLOOR);
     let p = d.next_intention(Intention::Object(1), x);

@@ -32,7 +32,9 @@ fn corridor() -> DomainModel {
 }
 
 fn names(dm: &DomainModel) -> Vec<String> {
-    (0..dm.space().num_observed()).map(|x| dm.observed_name(x)).collect()
+    (0..dm.space().num_observed())
+        .map(|x| dm.observed_name(x))
+        .collect()
 }
 
 #[test]
@@ -45,7 +47,10 @@ fn the_corridor_has_four_observed_parts_and_five_states() {
         ["r2_0-h1_0-f", "r2_0-h0_0-h", "r1_0-h0_0-h", "r2_0-h1_0-b"]
     );
     let sp = dm.space();
-    assert_eq!(sp.intentions(0).collect::<Vec<_>>(), [Intention::Object(0), Intention::None]);
+    assert_eq!(
+        sp.intentions(0).collect::<Vec<_>>(),
+        [Intention::Object(0), Intention::None]
+    );
     assert_eq!((sp.num_observed(), sp.num_states()), (4, 5));
 }
 
@@ -64,7 +69,11 @@ fn the_corridors_successors_written_out_by_hand() {
     // redraws with 0.05 at cell 1: o0 weight e^-1, none 0.1.
     let q = (-1.0f64).exp() / ((-1.0f64).exp() + 0.1);
     let stay = 1.0 - west;
-    let expect_wait = [(0, stay * (0.95 + 0.05 * q)), (1, stay * 0.05 * (1.0 - q)), (2, west)];
+    let expect_wait = [
+        (0, stay * (0.95 + 0.05 * q)),
+        (1, stay * 0.05 * (1.0 - q)),
+        (2, west),
+    ];
     let (next, p) = m.successors(0, Action::Wait.index());
     assert_eq!(next, [0, 1, 2]);
     for (i, &(s, pe)) in expect_wait.iter().enumerate() {
@@ -98,9 +107,16 @@ fn a_two_by_two_has_27_observed_parts_and_30_states() {
     let dm = layout(2, 2, &[], [0, 0], &[[1, 1]], [1, 0], [0, 1]);
     let sp = dm.space();
     assert_eq!((sp.num_observed(), sp.num_states()), (27, 30));
-    let terminal: Vec<String> = names(&dm).into_iter().filter(|n| n.ends_with('b')).collect();
+    let terminal: Vec<String> = names(&dm)
+        .into_iter()
+        .filter(|n| n.ends_with('b'))
+        .collect();
     assert_eq!(terminal.len(), 6);
-    assert!(terminal.iter().all(|n| n.starts_with("r0_0") || n.contains("-h0_0-")));
+    assert!(
+        terminal
+            .iter()
+            .all(|n| n.starts_with("r0_0") || n.contains("-h0_0-"))
+    );
 }
 
 /// A 3×3 with a wall in the middle: box (1,0), objects (0,2) and (2,2).
@@ -170,14 +186,21 @@ fn assert_matches_direct(dm: &DomainModel, m: &Momdp) {
                 assert_eq!(next[i] as usize, expected[i].0);
                 assert!((p[i] - expected[i].1).abs() < 1e-12);
             }
-            assert!((m.reward(s, a) - r).abs() < 1e-9, "reward of state {s} action {a}");
+            assert!(
+                (m.reward(s, a) - r).abs() < 1e-9,
+                "reward of state {s} action {a}"
+            );
         }
     }
 }
 
 #[test]
 fn the_built_momdp_equals_a_direct_construction_from_the_step_function() {
-    for dm in [corridor(), walled(), DomainModel::new(Scenario::grid(3)).unwrap()] {
+    for dm in [
+        corridor(),
+        walled(),
+        DomainModel::new(Scenario::grid(3)).unwrap(),
+    ] {
         let m = dm.momdp();
         assert_matches_direct(&dm, &m);
     }

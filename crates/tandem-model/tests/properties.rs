@@ -47,11 +47,18 @@ prop_compose! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    // A fixed seed: the same cases on every run and machine, so that CI never flakes; a
+    // failure is reproducible from the test alone.
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn every_reachable_state_keeps_the_invariants(s in scenario()) {
-        let Some(s) = s else { return Ok(()) };
+        prop_assume!(s.is_some(), "an invalid scenario");
+        let s = s.unwrap();
         let dm = DomainModel::new(s).unwrap();
         let (d, sp) = (dm.domain(), dm.space());
         let k = d.objects();

@@ -7,14 +7,23 @@ use tandem_model::{Cell, Scenario, ScenarioError};
 fn embedded_scenarios_are_paper_and_grid_3_to_12() {
     let names = Scenario::embedded_names();
     assert_eq!(names[0], "paper");
-    assert_eq!(names[1..], (3..=12).map(|n| format!("grid-{n}")).collect::<Vec<_>>());
+    assert_eq!(
+        names[1..],
+        (3..=12).map(|n| format!("grid-{n}")).collect::<Vec<_>>()
+    );
     for name in &names {
         let s = Scenario::embedded(name).unwrap();
         s.validate().unwrap();
     }
     let paper = Scenario::embedded("paper").unwrap();
     let grid5 = Scenario::embedded("grid-5").unwrap();
-    assert_eq!(Scenario { name: "grid-5".into(), ..paper }, grid5);
+    assert_eq!(
+        Scenario {
+            name: "grid-5".into(),
+            ..paper
+        },
+        grid5
+    );
 }
 
 #[test]
@@ -23,7 +32,10 @@ fn grid_n_follows_the_design() {
     assert_eq!((s.width, s.height), (7, 7));
     assert!(s.walls.is_empty());
     assert_eq!(s.box_cell, Cell::new(3, 3));
-    assert_eq!(s.objects, vec![Cell::new(0, 0), Cell::new(6, 0), Cell::new(0, 6)]);
+    assert_eq!(
+        s.objects,
+        vec![Cell::new(0, 0), Cell::new(6, 0), Cell::new(0, 6)]
+    );
     assert_eq!(s.robot_start, Cell::new(6, 6));
     assert_eq!(s.human_start, Cell::new(3, 0));
     assert_eq!(s.discount, 0.95);
@@ -67,29 +79,92 @@ fn error(change: impl FnOnce(&mut Scenario)) -> String {
 #[test]
 fn every_validation_error_names_its_field() {
     let cases: Vec<(&str, String)> = vec![
-        ("object outside the grid", error(|s| s.objects[2] = Cell::new(5, 1))),
-        ("object on a wall", error(|s| s.walls = vec![Cell::new(4, 0)])),
-        ("object on the box", error(|s| s.objects[1] = Cell::new(2, 2))),
-        ("object on another object", error(|s| s.objects[2] = Cell::new(0, 0))),
-        ("object on the robot's start", error(|s| s.objects[1] = Cell::new(4, 4))),
-        ("object on the human's start", error(|s| s.objects[0] = Cell::new(2, 0))),
-        ("robot start on a wall", error(|s| s.walls = vec![Cell::new(4, 4)])),
-        ("human start on a wall", error(|s| s.walls = vec![Cell::new(2, 0)])),
-        ("starts on the same cell", error(|s| s.human_start = Cell::new(4, 4))),
-        ("box outside the grid", error(|s| s.box_cell = Cell::new(9, 9))),
-        ("wall outside the grid", error(|s| s.walls = vec![Cell::new(0, 7)])),
+        (
+            "object outside the grid",
+            error(|s| s.objects[2] = Cell::new(5, 1)),
+        ),
+        (
+            "object on a wall",
+            error(|s| s.walls = vec![Cell::new(4, 0)]),
+        ),
+        (
+            "object on the box",
+            error(|s| s.objects[1] = Cell::new(2, 2)),
+        ),
+        (
+            "object on another object",
+            error(|s| s.objects[2] = Cell::new(0, 0)),
+        ),
+        (
+            "object on the robot's start",
+            error(|s| s.objects[1] = Cell::new(4, 4)),
+        ),
+        (
+            "object on the human's start",
+            error(|s| s.objects[0] = Cell::new(2, 0)),
+        ),
+        (
+            "robot start on a wall",
+            error(|s| s.walls = vec![Cell::new(4, 4)]),
+        ),
+        (
+            "human start on a wall",
+            error(|s| s.walls = vec![Cell::new(2, 0)]),
+        ),
+        (
+            "starts on the same cell",
+            error(|s| s.human_start = Cell::new(4, 4)),
+        ),
+        (
+            "box outside the grid",
+            error(|s| s.box_cell = Cell::new(9, 9)),
+        ),
+        (
+            "wall outside the grid",
+            error(|s| s.walls = vec![Cell::new(0, 7)]),
+        ),
         ("no objects", error(|s| s.objects.clear())),
-        ("seven objects", error(|s| s.objects = (0..5).map(|x| Cell::new(x, 1)).chain([Cell::new(0, 3), Cell::new(1, 3)]).collect())),
-        ("object unreachable", error(|s| s.walls = vec![Cell::new(1, 0), Cell::new(0, 1)])),
-        ("box unreachable", error(|s| s.walls = vec![Cell::new(2, 1), Cell::new(1, 2), Cell::new(3, 2), Cell::new(2, 3)])),
-        ("negative rationality", error(|s| s.human_model.rationality = -1.0)),
-        ("negative redraw beta", error(|s| s.human_model.redraw_beta = -0.5)),
+        (
+            "seven objects",
+            error(|s| {
+                s.objects = (0..5)
+                    .map(|x| Cell::new(x, 1))
+                    .chain([Cell::new(0, 3), Cell::new(1, 3)])
+                    .collect()
+            }),
+        ),
+        (
+            "object unreachable",
+            error(|s| s.walls = vec![Cell::new(1, 0), Cell::new(0, 1)]),
+        ),
+        (
+            "box unreachable",
+            error(|s| {
+                s.walls = vec![
+                    Cell::new(2, 1),
+                    Cell::new(1, 2),
+                    Cell::new(3, 2),
+                    Cell::new(2, 3),
+                ]
+            }),
+        ),
+        (
+            "negative rationality",
+            error(|s| s.human_model.rationality = -1.0),
+        ),
+        (
+            "negative redraw beta",
+            error(|s| s.human_model.redraw_beta = -0.5),
+        ),
         ("negative idle weight", error(|s| s.human_model.idle = -0.1)),
         ("switch above 1", error(|s| s.human_model.switch = 1.5)),
         ("discount of 1", error(|s| s.discount = 1.0)),
         ("negative discount", error(|s| s.discount = -0.1)),
         ("horizon of 0", error(|s| s.horizon = 0)),
-        ("reward not finite", error(|s| s.rewards.collision = f64::NAN)),
+        (
+            "reward not finite",
+            error(|s| s.rewards.collision = f64::NAN),
+        ),
         ("empty grid", error(|s| s.width = 0)),
     ];
     let report: String = cases

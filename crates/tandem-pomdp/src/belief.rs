@@ -74,6 +74,11 @@ impl Belief {
         &mut self.probs
     }
 
+    /// The probabilities, by value (to reuse the buffer).
+    pub fn into_probs(self) -> Vec<f64> {
+        self.probs
+    }
+
     /// The global state index of hidden value `i`.
     #[inline]
     pub fn state(&self, model: &Momdp, i: usize) -> usize {

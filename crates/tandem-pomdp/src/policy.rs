@@ -196,14 +196,23 @@ impl AlphaVectors {
         if self.count(x) == 0 {
             return None;
         }
-        let mut per_action = vec![f64::NEG_INFINITY; self.num_actions];
+        // A stack buffer for the usual handful of actions: this runs once per simulated
+        // step and must not allocate.
+        let mut small = [f64::NEG_INFINITY; 32];
+        let mut large = Vec::new();
+        let per_action: &mut [f64] = if self.num_actions <= small.len() {
+            &mut small[..self.num_actions]
+        } else {
+            large.resize(self.num_actions, f64::NEG_INFINITY);
+            &mut large
+        };
         for (a, v) in self.vectors(x) {
             let value = belief.dot(v);
             if value > per_action[a] {
                 per_action[a] = value;
             }
         }
-        first_best(&per_action)
+        first_best(per_action)
     }
 
     /// Bytes held by the vectors.

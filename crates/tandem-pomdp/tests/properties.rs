@@ -93,6 +93,13 @@ const VOCABULARY: &[&str] = &[
 ];
 
 proptest! {
+    // A fixed seed: the same cases on every run and machine, so that CI never flakes; a
+    // failure is reproducible from the test alone.
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        ..ProptestConfig::default()
+    })]
     #[test]
     fn random_valid_models_round_trip(m in model()) {
         let text = to_pomdp_string(&m).unwrap();

@@ -17,11 +17,10 @@
 //! The work is linear in the file size plus the size of the model it describes (a line
 //! like `T: a uniform` describes |S|² entries).
 
-
 use crate::builder::RowEntries;
-use crate::hash::FastMap;
 use crate::error::ModelError;
 use crate::format::lexer::{Kw, Lexer, Pos, Tok};
+use crate::hash::FastMap;
 use crate::model::{Momdp, MomdpParts, Names};
 
 /// Limits that keep a file from exhausting memory: a file that would need more is refused
@@ -1229,7 +1228,6 @@ fn collapse_rewards(
 
 /// Reward rules by (a, s) pattern, then (s', o) pattern: (statement number, value).
 type RewardRules = FastMap<[u32; 2], FastMap<[u32; 2], (u32, f64)>>;
-
 
 #[derive(Clone, Copy)]
 enum Which {

@@ -1,0 +1,216 @@
+//! The command-line flags (clap derive), parsed into raw values; `commands` turns them into
+//! validated configurations.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+use tandem_humans::HumanKind;
+
+use crate::load::parse_bytes;
+use crate::solve::SolverName;
+
+/// A robot that shares a mission with a human, but not a plan: model it as a POMDP over the
+/// human's intention, solve it, and simulate it against scripted humans.
+///
+/// MODEL is an embedded scenario (`tandem scenarios` lists them; `paper` when omitted), a
+/// scenario TOML file, or a Cassandra `.pomdp` file.
+#[derive(Debug, Parser)]
+#[command(
+    name = "tandem",
+    version,
+    propagate_version = true,
+    max_term_width = 100
+)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// List the embedded scenarios.
+    Scenarios,
+    /// Print an embedded scenario as TOML (a starting point for your own).
+    Scenario {
+        /// The scenario's name, e.g. `paper` or `grid-8`.
+        name: String,
+    },
+    /// Show a model's sizes, and for a scenario a drawing of its grid.
+    Info(InfoArgs),
+    /// Solve a model and write the policy to a file.
+    Solve(SolveArgs),
+    /// Simulate a policy for many episodes and report every metric with its 95% interval.
+    Simulate(SimulateArgs),
+    /// The paper's experiment in one command: solve with QMDP, MMDP and the belief-MDP, and
+    /// simulate each against each human.
+    Run(RunArgs),
+    /// Watch one episode step by step: the grid, the robot's belief, actions and events.
+    Watch(WatchArgs),
+    /// Write a model in another format (`.pomdp`, for other POMDP solvers).
+    Export(ExportArgs),
+}
+
+/// Flags shared by the commands that build a model.
+#[derive(Debug, Args)]
+pub struct ModelArgs {
+    /// An embedded scenario, a scenario TOML file or a .pomdp file [default: paper].
+    pub model: Option<String>,
+    /// The most memory a model or belief grid may take, e.g. 500M or 16G.
+    #[arg(long, value_name = "SIZE", value_parser = parse_bytes, default_value = "8G")]
+    pub max_memory: u64,
+}
+
+/// `tandem info`.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `tandem solve`.
+#[derive(Debug, Args)]
+pub struct SolveArgs {
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The solver: qmdp, mmdp (scenarios only) or belief-mdp.
+    #[arg(long, value_name = "NAME")]
+    pub solver: SolverName,
+    /// The belief-MDP's grid resolution m (vertices have every b(y) in {0, 1/m, ..., 1}).
+    #[arg(long, value_name = "M")]
+    pub resolution: Option<u32>,
+    /// Stop when the residual (largest change of a value in a sweep) is at most this.
+    #[arg(
+        long,
+        value_name = "E",
+        default_value_t = 1e-6,
+        allow_negative_numbers = true
+    )]
+    pub epsilon: f64,
+    /// Stop after this many seconds with the best policy so far.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub time_limit: Option<f64>,
+    /// Stop after this many iterations with the best policy so far.
+    #[arg(long, value_name = "N")]
+    pub max_iterations: Option<u64>,
+    /// Sweep order of value iteration: gauss-seidel (in place) or jacobi (parallel).
+    #[arg(long, value_name = "KIND", default_value = "gauss-seidel")]
+    pub sweep: String,
+    /// Worker threads for parallel sweeps [default: all cores].
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Where to write the policy (atomically: a temporary file, then a rename).
+    #[arg(short, long, value_name = "POLICY")]
+    pub output: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `tandem simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The policy file (from `tandem solve`).
+    #[arg(long, value_name = "POLICY")]
+    pub policy: PathBuf,
+    /// The human: random, closest-first, model, fickle or fickle:P (scenarios only).
+    #[arg(long, value_name = "H")]
+    pub human: Option<HumanKind>,
+    /// How many episodes.
+    #[arg(long, value_name = "N")]
+    pub episodes: u64,
+    /// The batch seed: the same seed gives the same numbers on any number of threads.
+    #[arg(long, value_name = "S")]
+    pub seed: u64,
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Steps before an episode is cut off [default: the scenario's horizon; for a .pomdp
+    /// file, the steps until the discount falls below 1e-3].
+    #[arg(long, value_name = "H")]
+    pub horizon: Option<u32>,
+    /// Print one JSON object instead of a table.
+    #[arg(long, conflicts_with = "csv")]
+    pub json: bool,
+    /// Print the table as CSV.
+    #[arg(long)]
+    pub csv: bool,
+}
+
+/// `tandem run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Episodes per solver and human.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub episodes: u64,
+    /// The batch seed.
+    #[arg(long, value_name = "S", default_value_t = 2009)]
+    pub seed: u64,
+    /// The belief-MDP's grid resolution.
+    #[arg(long, value_name = "M", default_value_t = 2)]
+    pub resolution: u32,
+    /// The solvers' residual target.
+    #[arg(long, value_name = "E", default_value_t = 1e-6)]
+    pub epsilon: f64,
+    /// Steps before an episode is cut off [default: as for `simulate`].
+    #[arg(long, value_name = "H")]
+    pub horizon: Option<u32>,
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `tandem watch`.
+#[derive(Debug, Args)]
+pub struct WatchArgs {
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The policy file (from `tandem solve`).
+    #[arg(long, value_name = "POLICY")]
+    pub policy: PathBuf,
+    /// The human: random, closest-first, model, fickle or fickle:P (scenarios only).
+    #[arg(long, value_name = "H")]
+    pub human: Option<HumanKind>,
+    /// The seed of the episode.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// Milliseconds between frames when drawing in place.
+    #[arg(long, value_name = "MS", default_value_t = 400)]
+    pub delay: u64,
+    /// Print every frame one after another, without terminal control codes.
+    #[arg(long)]
+    pub frames: bool,
+    /// Steps before the episode is cut off [default: as for `simulate`].
+    #[arg(long, value_name = "H")]
+    pub horizon: Option<u32>,
+}
+
+/// `tandem export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The output format.
+    #[arg(long, value_name = "FORMAT", value_parser = ["pomdp"])]
+    pub format: String,
+    /// The output file (written atomically).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+}

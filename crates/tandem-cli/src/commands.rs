@@ -1,0 +1,608 @@
+//! The subcommands: each validates its flags, calls the libraries and prints the result.
+
+use std::io::Write;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{Value, json};
+use tandem_humans::HumanKind;
+use tandem_model::Scenario;
+use tandem_pomdp::Policy;
+use tandem_sim::{
+    BatchConfig, BatchResult, DomainWorld, ModelWorld, Stat, Summary, run_batch, run_episode,
+};
+use tandem_solvers::{Report, TerminationReason};
+
+use crate::UsageError;
+use crate::cli::{
+    Command, ExportArgs, InfoArgs, ModelArgs, RunArgs, SimulateArgs, SolveArgs, WatchArgs,
+};
+use crate::load::{Limits, Model, human_bytes, load_model, load_policy, save_policy, write_atomic};
+use crate::render;
+use crate::solve::{SolveConfig, SolverName, solve, spinner};
+
+/// Runs a subcommand.
+pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
+    match command {
+        Command::Scenarios => scenarios(),
+        Command::Scenario { name } => scenario(&name),
+        Command::Info(args) => info(args),
+        Command::Solve(args) => solve_command(args, interrupt),
+        Command::Simulate(args) => simulate(args, interrupt),
+        Command::Run(args) => run_all(args, interrupt),
+        Command::Watch(args) => watch(args),
+        Command::Export(args) => export(args),
+    }
+}
+
+fn model(args: &ModelArgs) -> Result<Model> {
+    load_model(
+        args.model.as_deref(),
+        Limits {
+            max_bytes: args.max_memory,
+        },
+    )
+}
+
+/// Runs `f` on a pool of `threads` workers, or on the global pool.
+fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(UsageError("--threads must be at least 1".into()).into()),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .context("cannot start the worker threads")?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+fn print_json(value: &Value) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    serde_json::to_writer_pretty(&mut out, value)?;
+    writeln!(out)?;
+    Ok(())
+}
+
+fn scenarios() -> Result<ExitCode> {
+    let mut rows = Vec::new();
+    for name in Scenario::embedded_names() {
+        let s = Scenario::embedded(&name).expect("embedded names are valid");
+        rows.push(vec![
+            name.clone(),
+            format!("{}×{}", s.width, s.height),
+            s.objects.len().to_string(),
+            s.walls.len().to_string(),
+            if name == "paper" {
+                "the paper's setting (= grid-5)".to_string()
+            } else {
+                String::new()
+            },
+        ]);
+    }
+    print!(
+        "{}",
+        render::table(&["scenario", "grid", "objects", "walls", ""], &rows)
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn scenario(name: &str) -> Result<ExitCode> {
+    let s = Scenario::embedded(name).map_err(|e| UsageError(e.to_string()))?;
+    print!("{}", s.to_toml());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn info(args: InfoArgs) -> Result<ExitCode> {
+    let model = model(&args.model)?;
+    let m = model.momdp();
+    let mmdp_states = model.domain().map(|d| d.mmdp().num_states());
+    if args.json {
+        let mut v = json!({
+            "model": model.label(),
+            "kind": if model.domain().is_some() { "scenario" } else { "pomdp" },
+            "observed_states": m.num_observed(),
+            "states": m.num_states(),
+            "actions": m.num_actions(),
+            "observations": m.num_observations(),
+            "transitions": m.num_transitions(),
+            "bytes": m.bytes(),
+            "discount": m.discount(),
+        });
+        if let Some(n) = mmdp_states {
+            v["mmdp_states"] = json!(n);
+        }
+        print_json(&v)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("{}", model.label());
+    if let Some(d) = model.domain() {
+        print!("{}", render::scenario_grid(d.domain()));
+        println!("R robot start, H human start, (i) object i, [B] box, ### wall");
+    }
+    let mut rows = vec![
+        ("observed parts |X|", m.num_observed().to_string()),
+        ("states |S|", m.num_states().to_string()),
+        ("actions", m.num_actions().to_string()),
+        ("observations", m.num_observations().to_string()),
+        ("transitions", m.num_transitions().to_string()),
+        ("memory", human_bytes(m.bytes() as u64)),
+        ("discount", m.discount().to_string()),
+    ];
+    if let Some(n) = mmdp_states {
+        rows.push(("MMDP states", n.to_string()));
+    }
+    print!("{}", render::pairs(&rows));
+    Ok(ExitCode::SUCCESS)
+}
+
+fn termination_name(t: &TerminationReason) -> &'static str {
+    match t {
+        TerminationReason::Converged => "converged",
+        TerminationReason::IterationLimit => "iteration-limit",
+        TerminationReason::TimeLimit => "time-limit",
+        TerminationReason::Interrupted => "interrupted",
+    }
+}
+
+fn report_json(report: &Report) -> Value {
+    json!({
+        "solver": report.solver,
+        "termination": termination_name(&report.termination),
+        "iterations": report.iterations,
+        "residual": report.residual,
+        "residual_target": report.residual_target,
+        "seconds": report.elapsed_seconds,
+        "value_b0": report.value_b0,
+        "lower_b0": report.lower_b0,
+        "upper_b0": report.upper_b0,
+        "grid_vertices": report.grid_vertices,
+    })
+}
+
+fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
+    let model = model(&args.model)?;
+    let config = SolveConfig::new(
+        args.solver,
+        args.resolution,
+        args.epsilon,
+        args.time_limit,
+        args.max_iterations,
+        &args.sweep,
+        args.model.max_memory,
+        Arc::clone(&interrupt),
+    )?;
+    let bar = spinner(&format!("solving {} with {}", model.label(), config.solver));
+    let (report, file) = with_threads(args.threads, || solve(&model, &config, &bar))??;
+    bar.finish_and_clear();
+    let bytes = save_policy(&args.output, &file)?;
+    let interrupted = report.termination == TerminationReason::Interrupted;
+    if args.json {
+        let mut v = report_json(&report);
+        v["model"] = json!(model.label());
+        v["output"] = json!(args.output.display().to_string());
+        v["policy_bytes"] = json!(bytes);
+        print_json(&v)?;
+    } else {
+        let mut rows = vec![
+            ("solver", report.solver.clone()),
+            ("model", model.label().to_string()),
+            (
+                "termination",
+                format!(
+                    "{} (residual {:.3e}, target {:.0e})",
+                    termination_name(&report.termination),
+                    report.residual,
+                    report.residual_target
+                ),
+            ),
+            ("iterations", report.iterations.to_string()),
+            ("time", format!("{:.3} s", report.elapsed_seconds)),
+            ("V(b0)", format!("{:.6}", report.value_b0)),
+        ];
+        if let Some(n) = report.grid_vertices {
+            rows.push(("grid vertices", n.to_string()));
+        }
+        rows.push((
+            "policy",
+            format!("{} ({})", args.output.display(), human_bytes(bytes)),
+        ));
+        print!("{}", render::pairs(&rows));
+        if interrupted {
+            eprintln!("interrupted: wrote the best policy so far");
+        }
+    }
+    Ok(if interrupted {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// The horizon: the flag, the scenario's, or for a `.pomdp` model the steps until γ^t falls
+/// below 1e-3.
+fn horizon(flag: Option<u32>, model: &Model) -> Result<u32> {
+    if let Some(h) = flag {
+        if h == 0 {
+            return Err(UsageError("--horizon must be at least 1".into()).into());
+        }
+        return Ok(h);
+    }
+    match model.domain() {
+        Some(d) => Ok(d.domain().scenario().horizon),
+        None => {
+            let g = model.momdp().discount();
+            if g >= 1.0 {
+                return Err(UsageError(format!(
+                    "{} is undiscounted: give --horizon",
+                    model.label()
+                ))
+                .into());
+            }
+            if g <= 0.0 {
+                return Ok(1);
+            }
+            Ok(((1e-3f64).ln() / g.ln()).ceil().max(1.0) as u32)
+        }
+    }
+}
+
+/// Checks `--human` against the kind of model.
+fn human_for(model: &Model, human: Option<HumanKind>) -> Result<Option<HumanKind>> {
+    match (model.domain(), human) {
+        (Some(_), None) => Err(UsageError(
+            "--human is required for a scenario: random, closest-first, model or fickle".into(),
+        )
+        .into()),
+        (None, Some(_)) => Err(UsageError(format!(
+            "--human applies to scenarios only; {} is a plain POMDP with no human",
+            model.label()
+        ))
+        .into()),
+        (_, h) => Ok(h),
+    }
+}
+
+fn batch(
+    model: &Model,
+    policy: &dyn Policy,
+    human: Option<HumanKind>,
+    config: BatchConfig,
+    bar: &ProgressBar,
+    interrupt: &AtomicBool,
+) -> Result<BatchResult> {
+    let progress = |n: u64| bar.set_position(n);
+    let result = match (model.domain(), human) {
+        (Some(d), Some(h)) => run_batch(
+            || DomainWorld::new(d, model.momdp(), h.build()),
+            policy,
+            config,
+            &progress,
+            Some(interrupt),
+        )?,
+        _ => run_batch(
+            || ModelWorld::new(model.momdp()),
+            policy,
+            config,
+            &progress,
+            Some(interrupt),
+        )?,
+    };
+    Ok(result)
+}
+
+fn episodes_bar(n: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(n);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} episodes {elapsed}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(what.to_string());
+    bar
+}
+
+fn stat_json(s: &Stat) -> Value {
+    json!({ "mean": s.mean, "std": s.std, "ci95": s.ci95 })
+}
+
+fn summary_json(summary: &Summary) -> Value {
+    let mut metrics = serde_json::Map::new();
+    for (name, s) in summary.metrics() {
+        metrics.insert(name.to_string(), stat_json(s));
+    }
+    Value::Object(metrics)
+}
+
+fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
+    let model = model(&args.model)?;
+    let human = human_for(&model, args.human)?;
+    let horizon = horizon(args.horizon, &model)?;
+    if args.episodes == 0 {
+        return Err(UsageError("--episodes must be at least 1".into()).into());
+    }
+    let (file, policy) = load_policy(&args.policy, &model)?;
+    let config = BatchConfig {
+        episodes: args.episodes,
+        seed: args.seed,
+        horizon,
+    };
+    let bar = episodes_bar(args.episodes, "simulating");
+    let result = with_threads(args.threads, || {
+        batch(&model, &policy, human, config, &bar, &interrupt)
+    })??;
+    bar.finish_and_clear();
+    let s = &result.summary;
+    let human_name = human.map_or("none".to_string(), |h| h.to_string());
+    if args.json {
+        print_json(&json!({
+            "model": model.label(),
+            "policy": args.policy.display().to_string(),
+            "solver": file.solver,
+            "human": human_name,
+            "episodes": s.episodes,
+            "requested_episodes": args.episodes,
+            "partial": result.partial,
+            "seed": args.seed,
+            "horizon": horizon,
+            "metrics": summary_json(s),
+        }))?;
+    } else if args.csv {
+        println!("metric,mean,std,ci95_low,ci95_high");
+        for (name, st) in s.metrics() {
+            println!(
+                "{name},{},{},{},{}",
+                st.mean, st.std, st.ci95[0], st.ci95[1]
+            );
+        }
+    } else {
+        println!(
+            "{}: policy {} ({}), human {human_name}, {} episodes{}, seed {}, horizon {horizon}",
+            model.label(),
+            args.policy.display(),
+            file.solver,
+            s.episodes,
+            if result.partial {
+                format!(" (PARTIAL: interrupted, {} requested)", args.episodes)
+            } else {
+                String::new()
+            },
+            args.seed
+        );
+        let rows: Vec<Vec<String>> = s
+            .metrics()
+            .iter()
+            .map(|(name, st)| {
+                vec![
+                    name.to_string(),
+                    format!("{:.4}", st.mean),
+                    format!("{:.4}", st.std),
+                    format!("[{:.4}, {:.4}]", st.ci95[0], st.ci95[1]),
+                ]
+            })
+            .collect();
+        print!(
+            "{}",
+            render::table(&["metric", "mean", "std", "95% interval"], &rows)
+        );
+    }
+    Ok(if result.partial {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
+    let model = model(&args.model)?;
+    let horizon = horizon(args.horizon, &model)?;
+    let humans: Vec<Option<HumanKind>> = if model.domain().is_some() {
+        HumanKind::ALL.iter().copied().map(Some).collect()
+    } else {
+        vec![None]
+    };
+    let mut rows = Vec::new();
+    let mut records = Vec::new();
+    for solver in SolverName::ALL {
+        if solver == SolverName::Mmdp && model.domain().is_none() {
+            eprintln!(
+                "skipping mmdp: {} has no human to plan joint actions with",
+                model.label()
+            );
+            continue;
+        }
+        let config = SolveConfig::new(
+            solver,
+            (solver == SolverName::BeliefMdp).then_some(args.resolution),
+            args.epsilon,
+            None,
+            None,
+            "gauss-seidel",
+            args.model.max_memory,
+            Arc::clone(&interrupt),
+        )?;
+        let bar = spinner(&format!("solving with {solver}"));
+        let (report, file) = with_threads(args.threads, || solve(&model, &config, &bar))??;
+        bar.finish_and_clear();
+        let policy = file.into_policy(model.momdp())?;
+        for &human in &humans {
+            let config = BatchConfig {
+                episodes: args.episodes,
+                seed: args.seed,
+                horizon,
+            };
+            let bar = episodes_bar(
+                args.episodes,
+                &format!(
+                    "{solver} vs {}",
+                    human.map_or("model".into(), |h| h.to_string())
+                ),
+            );
+            let result = with_threads(args.threads, || {
+                batch(&model, &policy, human, config, &bar, &interrupt)
+            })??;
+            bar.finish_and_clear();
+            let s = &result.summary;
+            let h = human.map_or("-".to_string(), |h| h.to_string());
+            rows.push(vec![
+                solver.to_string(),
+                h.clone(),
+                format!("{:.2}", report.value_b0),
+                format!(
+                    "{:.2} ± {:.2}",
+                    s.discounted_return.mean,
+                    half(&s.discounted_return)
+                ),
+                format!("{:.1}", s.steps.mean),
+                format!("{:.0}%", 100.0 * s.completed.mean),
+                format!("{:.2}", s.conflicts.mean),
+                format!("{:.2}", s.collisions.mean),
+                format!("{:.2}", s.human_blocked.mean),
+                format!("{:.2}", s.took_intended.mean),
+                format!("{:.2}", s.robot_deliveries.mean),
+                format!("{:.2}", s.human_deliveries.mean),
+            ]);
+            records.push(json!({
+                "solver": solver.name(),
+                "human": h,
+                "value_b0": report.value_b0,
+                "solve_seconds": report.elapsed_seconds,
+                "episodes": s.episodes,
+                "partial": result.partial,
+                "metrics": summary_json(s),
+            }));
+            if interrupt.load(Ordering::Relaxed) {
+                break;
+            }
+        }
+        if interrupt.load(Ordering::Relaxed) {
+            break;
+        }
+    }
+    if args.json {
+        print_json(&json!({
+            "model": model.label(),
+            "episodes": args.episodes,
+            "seed": args.seed,
+            "horizon": horizon,
+            "resolution": args.resolution,
+            "runs": records,
+        }))?;
+    } else {
+        println!(
+            "{}: {} episodes per row, seed {}, horizon {horizon}, belief-mdp resolution {}",
+            model.label(),
+            args.episodes,
+            args.seed,
+            args.resolution
+        );
+        print!(
+            "{}",
+            render::table(
+                &[
+                    "solver",
+                    "human",
+                    "V(b0)",
+                    "discounted return",
+                    "steps",
+                    "done",
+                    "conflicts",
+                    "collisions",
+                    "blocked",
+                    "took",
+                    "robot del.",
+                    "human del.",
+                ],
+                &rows
+            )
+        );
+        println!(
+            "(return: mean ± 95% half-width; conflicts = collisions + blocked + took intended)"
+        );
+    }
+    Ok(if interrupt.load(Ordering::Relaxed) {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn half(s: &Stat) -> f64 {
+    (s.ci95[1] - s.ci95[0]) / 2.0
+}
+
+fn watch(args: WatchArgs) -> Result<ExitCode> {
+    let model = model(&args.model)?;
+    let human = human_for(&model, args.human)?;
+    let horizon = horizon(args.horizon, &model)?;
+    let (_, policy) = load_policy(&args.policy, &model)?;
+    let (_, trace) = match (model.domain(), human) {
+        (Some(d), Some(h)) => {
+            let mut world = DomainWorld::new(d, model.momdp(), h.build());
+            run_episode(&mut world, &policy, args.seed, 0, horizon, true)?
+        }
+        _ => {
+            let mut world = ModelWorld::new(model.momdp());
+            run_episode(&mut world, &policy, args.seed, 0, horizon, true)?
+        }
+    };
+    let trace = trace.expect("traced");
+    let domain = model.domain().map(|d| d.domain());
+    let mut out = std::io::stdout().lock();
+    for t in 0..=trace.steps.len() {
+        let frame = render::frame(domain, &trace, t, horizon);
+        if args.frames {
+            if t > 0 {
+                writeln!(out)?;
+            }
+            write!(out, "{frame}")?;
+        } else {
+            // Clear the screen and draw in place.
+            write!(out, "\x1b[2J\x1b[H{frame}")?;
+            out.flush()?;
+            if t < trace.steps.len() {
+                std::thread::sleep(Duration::from_millis(args.delay));
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn export(args: ExportArgs) -> Result<ExitCode> {
+    let model = model(&args.model)?;
+    write_atomic(&args.output, |f| {
+        let w = std::io::BufWriter::new(f);
+        match model.domain() {
+            Some(d) => d.export_pomdp(w),
+            None => tandem_pomdp::write_pomdp(model.momdp(), w),
+        }
+        .map_err(|e| match e {
+            tandem_pomdp::format::WriteError::Io(io) => io,
+            other => std::io::Error::other(other.to_string()),
+        })
+    })?;
+    let m = model.momdp();
+    let size = std::fs::metadata(&args.output)
+        .map(|m| m.len())
+        .unwrap_or(0);
+    // The file's observations are x' (times z for a model with several of each).
+    let observations = if m.is_flat() {
+        m.num_observations()
+    } else {
+        m.num_observed() * m.num_observations()
+    };
+    eprintln!(
+        "wrote {} ({}, {} states, {} actions, {observations} observations)",
+        args.output.display(),
+        human_bytes(size),
+        m.num_states(),
+        m.num_actions(),
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,276 @@
+//! Loading models and policies, and writing files atomically: the only file-system code of
+//! the command line.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, Result, bail};
+use tandem_model::{DomainModel, Scenario};
+use tandem_pomdp::Momdp;
+use tandem_pomdp::format::{ParseOptions, parse_pomdp_bytes};
+use tandem_solvers::policy_file::{self, LoadedPolicy, PolicyFile};
+
+use crate::UsageError;
+
+/// A model named on the command line.
+pub enum Model {
+    /// An arranging-objects scenario, with its built domain and MOMDP.
+    Scenario {
+        /// The scenario's name (or file).
+        label: String,
+        /// The domain and its state space.
+        domain: Box<DomainModel>,
+        /// The explicit MOMDP.
+        momdp: Arc<Momdp>,
+    },
+    /// A `.pomdp` file.
+    Pomdp {
+        /// The file.
+        label: String,
+        /// The parsed model.
+        momdp: Arc<Momdp>,
+    },
+}
+
+impl Model {
+    /// The model the robot plans with.
+    pub fn momdp(&self) -> &Arc<Momdp> {
+        match self {
+            Model::Scenario { momdp, .. } | Model::Pomdp { momdp, .. } => momdp,
+        }
+    }
+
+    /// How the model was named.
+    pub fn label(&self) -> &str {
+        match self {
+            Model::Scenario { label, .. } | Model::Pomdp { label, .. } => label,
+        }
+    }
+
+    /// The domain, for a scenario.
+    pub fn domain(&self) -> Option<&DomainModel> {
+        match self {
+            Model::Scenario { domain, .. } => Some(domain),
+            Model::Pomdp { .. } => None,
+        }
+    }
+}
+
+/// Limits on what a command may build, from `--max-memory`.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// The most bytes a model (or belief grid) may take.
+    pub max_bytes: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_bytes: ParseOptions::DEFAULT_MAX_BYTES,
+        }
+    }
+}
+
+/// Reads a file, with the path in the error.
+fn read(path: &Path) -> Result<Vec<u8>> {
+    if path.is_dir() {
+        bail!("{} is a directory, not a file", path.display());
+    }
+    fs::read(path).with_context(|| format!("cannot read {}", path.display()))
+}
+
+fn is_pomdp_path(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("pomdp"))
+}
+
+/// Loads the model named by `spec`: an embedded scenario, a scenario TOML file or a
+/// `.pomdp` file; `paper` when none is given.
+pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
+    let spec = spec.unwrap_or("paper");
+    if let Ok(scenario) = Scenario::embedded(spec) {
+        return scenario_model(spec.to_string(), scenario, limits);
+    }
+    let path = PathBuf::from(spec);
+    if !path.exists() {
+        let looks_like_a_name = !spec.contains(['/', '.', '\\']);
+        if looks_like_a_name {
+            let names = Scenario::embedded_names();
+            let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+            let hint = tandem_humans::nearest(spec, &refs)
+                .map(|s| format!(" (did you mean `{s}`?)"))
+                .unwrap_or_default();
+            return Err(UsageError(format!(
+                "`{spec}` is neither an embedded scenario{hint} nor a file; the embedded \
+                 scenarios are {}",
+                names.join(", ")
+            ))
+            .into());
+        }
+        bail!("cannot read {spec}: no such file");
+    }
+    let bytes = read(&path)?;
+    if is_pomdp_path(&path) || !looks_like_toml(&bytes) {
+        let options = ParseOptions {
+            max_bytes: limits.max_bytes,
+        };
+        let momdp = parse_pomdp_bytes(&bytes, &options)
+            .with_context(|| format!("{} is not a valid .pomdp file", path.display()))?;
+        return Ok(Model::Pomdp {
+            label: spec.to_string(),
+            momdp: Arc::new(momdp),
+        });
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|_| anyhow::anyhow!("{} is not UTF-8 text", path.display()))?;
+    let scenario = Scenario::from_toml(&text)
+        .with_context(|| format!("{} is not a valid scenario", path.display()))?;
+    scenario_model(spec.to_string(), scenario, limits)
+}
+
+/// TOML files say `key = value`; `.pomdp` files say `key: value`.
+fn looks_like_toml(bytes: &[u8]) -> bool {
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
+    text.lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .is_some_and(|l| l.contains('=') || l.starts_with('['))
+}
+
+/// An upper bound on the bytes of a scenario's MOMDP, computable before enumerating it:
+/// every pair of distinct cells times every assignment of statuses, `k + 1` intentions per
+/// x, five actions, about ten successors per row and 14 bytes per stored successor.
+fn momdp_bytes_bound(scenario: &Scenario) -> u64 {
+    let cells = scenario.width as u64 * scenario.height as u64;
+    let k = scenario.objects.len() as u32;
+    let observed = cells * cells.saturating_sub(1) * 4u64.saturating_pow(k);
+    observed.saturating_mul((k as u64 + 1) * 5 * 10 * 14)
+}
+
+fn scenario_model(label: String, scenario: Scenario, limits: Limits) -> Result<Model> {
+    let bound = momdp_bytes_bound(&scenario);
+    if bound > limits.max_bytes {
+        bail!(
+            "scenario {label} ({}×{}, {} objects) could need up to {} for its model, more than \
+             the limit of {} (raise it with --max-memory)",
+            scenario.width,
+            scenario.height,
+            scenario.objects.len(),
+            human_bytes(bound),
+            human_bytes(limits.max_bytes)
+        );
+    }
+    let domain = DomainModel::new(scenario).with_context(|| format!("scenario {label}"))?;
+    let momdp = domain.momdp();
+    if momdp.bytes() as u64 > limits.max_bytes {
+        bail!(
+            "scenario {label}'s model takes {}, more than the limit of {} (raise it with \
+             --max-memory)",
+            human_bytes(momdp.bytes() as u64),
+            human_bytes(limits.max_bytes)
+        );
+    }
+    Ok(Model::Scenario {
+        label,
+        domain: Box::new(domain),
+        momdp: Arc::new(momdp),
+    })
+}
+
+/// Loads a policy file and checks it against the model.
+pub fn load_policy(path: &Path, model: &Model) -> Result<(PolicyFile, LoadedPolicy)> {
+    let bytes = read(path)?;
+    let file = policy_file::decode(&bytes, model.momdp())
+        .with_context(|| format!("cannot use the policy {}", path.display()))?;
+    let policy = file
+        .clone()
+        .into_policy(model.momdp())
+        .with_context(|| format!("cannot use the policy {}", path.display()))?;
+    Ok((file, policy))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename,
+/// so that a failed or interrupted write never leaves a broken file where a good one was.
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut fs::File) -> std::io::Result<()>,
+) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} is not a file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = fs::File::create(&tmp)?;
+        write(&mut f)?;
+        f.flush()?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("cannot write {}", path.display()));
+    }
+    Ok(())
+}
+
+/// Saves a policy file atomically.
+pub fn save_policy(path: &Path, file: &PolicyFile) -> Result<u64> {
+    let bytes = policy_file::encode(file);
+    write_atomic(path, |f| f.write_all(&bytes))?;
+    Ok(bytes.len() as u64)
+}
+
+/// A byte count for people: `512 B`, `1.5 MB`, `3.2 GB`.
+pub fn human_bytes(b: u64) -> String {
+    const UNITS: [&str; 5] = ["B", "kB", "MB", "GB", "TB"];
+    let mut v = b as f64;
+    let mut u = 0;
+    while v >= 1000.0 && u + 1 < UNITS.len() {
+        v /= 1000.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{b} B")
+    } else {
+        format!("{v:.1} {}", UNITS[u])
+    }
+}
+
+/// Parses `--max-memory`: bytes with an optional unit (`500M`, `8G`, `2GiB`).
+pub fn parse_bytes(s: &str) -> std::result::Result<u64, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let value: f64 = num
+        .parse()
+        .map_err(|_| format!("`{s}` is not a size (try 500M or 8G)"))?;
+    let scale: f64 = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "k" | "kb" => 1e3,
+        "kib" => 1024.0,
+        "m" | "mb" => 1e6,
+        "mib" => 1024.0 * 1024.0,
+        "g" | "gb" => 1e9,
+        "gib" => 1024.0 * 1024.0 * 1024.0,
+        "t" | "tb" => 1e12,
+        _ => return Err(format!("`{s}` has an unknown unit (use K, M, G or T)")),
+    };
+    let bytes = value * scale;
+    if !bytes.is_finite() || bytes < 1.0 {
+        return Err(format!("`{s}` is not a positive size"));
+    }
+    Ok(bytes as u64)
+}

@@ -1,0 +1,80 @@
+//! `tandem`: the command line, a thin layer over the libraries. Flags are parsed by clap,
+//! validated into configurations, and handed to library code; this crate alone touches the
+//! file system, the terminal and signals.
+//!
+//! Exit codes: 0 on success, 1 when a command fails (a missing or bad file, a policy for
+//! another model), 2 for a usage error (an unknown name, a bad flag value), 130 when
+//! interrupted twice.
+
+mod cli;
+mod commands;
+mod load;
+mod render;
+mod solve;
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use clap::Parser;
+
+/// An error in how the command was used (exit code 2).
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+fn main() -> ExitCode {
+    // A bug must still end with one line, not a backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("error: internal error (a bug in tandem, please report it): {info}");
+    }));
+    let cli = match cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = e.exit_code();
+            let _ = e.print();
+            return ExitCode::from(code.clamp(0, 255) as u8);
+        }
+    };
+    let interrupt = Arc::new(AtomicBool::new(false));
+    install_interrupt(Arc::clone(&interrupt));
+    match commands::run(cli.command, interrupt) {
+        Ok(code) => code,
+        Err(e) => {
+            let usage = e.downcast_ref::<UsageError>().is_some();
+            eprintln!("error: {}", chain(&e));
+            ExitCode::from(if usage { 2 } else { 1 })
+        }
+    }
+}
+
+/// The error and its causes on one line: `cannot use the policy p: ... : ...`.
+fn chain(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if !parts.last().is_some_and(|p| p.contains(&s)) {
+            parts.push(s);
+        }
+    }
+    parts.join(": ")
+}
+
+/// The first Ctrl-C sets the flag (solvers and batches stop and keep what they have); a
+/// second one exits at once.
+fn install_interrupt(flag: Arc<AtomicBool>) {
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            eprintln!("\ninterrupted twice: exiting now");
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupted: stopping and keeping the results so far (Ctrl-C again to quit)");
+    });
+}

@@ -1,0 +1,311 @@
+//! Human-behaviour agents for the arranging-objects domain.
+//!
+//! A [`Human`] is reset for an episode, sees the true observed part x, chooses its action,
+//! sees the x' that the step produced, and tells its intention at any time. Every random
+//! choice comes from the RNG the caller passes in, so an episode is reproducible from its
+//! seed.
+
+use std::fmt;
+use std::str::FromStr;
+
+use rand::Rng;
+use tandem_model::{Action, Domain, Intention, Observed, Status};
+use tandem_pomdp::{sample_weighted, uniform_index, unit_f64};
+
+/// A simulated human.
+pub trait Human: Send {
+    /// Starts an episode from the initial x.
+    fn reset(&mut self, domain: &Domain, x: Observed, rng: &mut dyn Rng);
+
+    /// The human's intention now, at the start of the step (what `TookIntended` is judged
+    /// against).
+    fn intention(&self) -> Intention;
+
+    /// The action for this step, seeing the true x.
+    fn act(&mut self, domain: &Domain, x: Observed, rng: &mut dyn Rng) -> Action;
+
+    /// Sees the x' the step produced (and may revise its intention).
+    fn observe(&mut self, domain: &Domain, next: Observed, rng: &mut dyn Rng);
+}
+
+/// The kinds of human, by their command-line names.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum HumanKind {
+    /// Uniform over the five actions.
+    Random,
+    /// Nearest floor object, then the box.
+    ClosestFirst,
+    /// The robot's own model of the human.
+    Model,
+    /// Closest-first that switches target with probability `switch` per step.
+    Fickle {
+        /// The probability per step of switching to another floor object.
+        switch: f64,
+    },
+}
+
+/// The switch probability of `fickle` when none is given.
+pub const DEFAULT_FICKLE_SWITCH: f64 = 0.1;
+
+impl HumanKind {
+    /// The four kinds, with `fickle` at its default switch probability.
+    pub const ALL: [HumanKind; 4] = [
+        HumanKind::Random,
+        HumanKind::ClosestFirst,
+        HumanKind::Model,
+        HumanKind::Fickle {
+            switch: DEFAULT_FICKLE_SWITCH,
+        },
+    ];
+
+    /// The names accepted by [`HumanKind::from_str`].
+    pub const NAMES: [&'static str; 4] = ["random", "closest-first", "model", "fickle"];
+
+    /// The command-line name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            HumanKind::Random => "random",
+            HumanKind::ClosestFirst => "closest-first",
+            HumanKind::Model => "model",
+            HumanKind::Fickle { .. } => "fickle",
+        }
+    }
+
+    /// A fresh agent of this kind.
+    pub fn build(&self) -> Box<dyn Human> {
+        match *self {
+            HumanKind::Random => Box::new(RandomHuman),
+            HumanKind::ClosestFirst => Box::new(ClosestFirst::new(0.0)),
+            HumanKind::Model => Box::new(ModelHuman::default()),
+            HumanKind::Fickle { switch } => Box::new(ClosestFirst::new(switch)),
+        }
+    }
+}
+
+impl fmt::Display for HumanKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            HumanKind::Fickle { switch } if *switch != DEFAULT_FICKLE_SWITCH => {
+                write!(f, "fickle:{switch}")
+            }
+            k => f.write_str(k.name()),
+        }
+    }
+}
+
+/// An unknown human name.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("unknown human `{name}`{}; the humans are random, closest-first, model and fickle (or fickle:P)",
+    suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
+pub struct UnknownHuman {
+    /// The name given.
+    pub name: String,
+    /// The nearest known name, if one is close.
+    pub suggestion: Option<String>,
+}
+
+impl FromStr for HumanKind {
+    type Err = UnknownHuman;
+
+    /// `random`, `closest-first`, `model`, `fickle` or `fickle:P` with P in [0, 1].
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "random" => return Ok(HumanKind::Random),
+            "closest-first" => return Ok(HumanKind::ClosestFirst),
+            "model" => return Ok(HumanKind::Model),
+            "fickle" => {
+                return Ok(HumanKind::Fickle {
+                    switch: DEFAULT_FICKLE_SWITCH,
+                });
+            }
+            _ => {}
+        }
+        if let Some(p) = s.strip_prefix("fickle:")
+            && let Ok(switch) = p.parse::<f64>()
+            && (0.0..=1.0).contains(&switch)
+        {
+            return Ok(HumanKind::Fickle { switch });
+        }
+        Err(UnknownHuman {
+            name: s.to_string(),
+            suggestion: nearest(s, &HumanKind::NAMES).map(str::to_string),
+        })
+    }
+}
+
+/// The candidate nearest to `name` by edit distance, if it is within a third of the
+/// name's length (at least 2 edits allowed).
+pub fn nearest<'a>(name: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    let limit = (name.chars().count() / 3).max(2);
+    candidates
+        .iter()
+        .map(|c| (edit_distance(name, c), *c))
+        .filter(|&(d, _)| d <= limit)
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, c)| c)
+}
+
+/// Levenshtein distance.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (prev + (ca != cb) as usize)
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            prev = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
+/// Uniform over the five actions, with no intention.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RandomHuman;
+
+impl Human for RandomHuman {
+    fn reset(&mut self, _: &Domain, _: Observed, _: &mut dyn Rng) {}
+
+    fn intention(&self) -> Intention {
+        Intention::None
+    }
+
+    fn act(&mut self, _: &Domain, _: Observed, rng: &mut dyn Rng) -> Action {
+        Action::from_index(uniform_index(rng, 5))
+    }
+
+    fn observe(&mut self, _: &Domain, _: Observed, _: &mut dyn Rng) {}
+}
+
+/// Closest-first: heads for its target object along a shortest path (over non-wall cells,
+/// agents ignored), then for the box.
+///
+/// The target is the nearest floor object (ties: lowest object index), chosen when the
+/// human is free and has no target, and chosen again when its target leaves the floor (the
+/// robot took it). Of the moves that shorten the path, the first in action order is taken.
+/// With `switch > 0` (the `fickle` human), each step with the human free it switches, with
+/// that probability, to another floor object chosen uniformly.
+#[derive(Clone, Debug)]
+pub struct ClosestFirst {
+    switch: f64,
+    target: Option<usize>,
+    holding: Option<usize>,
+}
+
+impl ClosestFirst {
+    /// A closest-first human; `switch` > 0 makes it fickle.
+    pub fn new(switch: f64) -> Self {
+        ClosestFirst {
+            switch,
+            target: None,
+            holding: None,
+        }
+    }
+
+    /// The nearest floor object from the human's cell (ties: lowest index).
+    fn nearest_object(domain: &Domain, x: Observed) -> Option<usize> {
+        (0..domain.objects())
+            .filter(|&i| x.status(i) == Status::Floor)
+            .min_by_key(|&i| (domain.distance(i, x.human()), i))
+    }
+
+    fn retarget(&mut self, domain: &Domain, x: Observed) {
+        let k = domain.objects();
+        self.holding = x.human_load(k);
+        if self.holding.is_some() {
+            self.target = None;
+        } else if self.target.is_none_or(|t| x.status(t) != Status::Floor) {
+            self.target = Self::nearest_object(domain, x);
+        }
+    }
+}
+
+impl Human for ClosestFirst {
+    fn reset(&mut self, domain: &Domain, x: Observed, _: &mut dyn Rng) {
+        self.target = None;
+        self.retarget(domain, x);
+    }
+
+    fn intention(&self) -> Intention {
+        match self.holding.or(self.target) {
+            Some(i) => Intention::Object(i as u8),
+            None => Intention::None,
+        }
+    }
+
+    fn act(&mut self, domain: &Domain, x: Observed, rng: &mut dyn Rng) -> Action {
+        self.retarget(domain, x);
+        if self.switch > 0.0 && self.holding.is_none() {
+            let others: Vec<usize> = (0..domain.objects())
+                .filter(|&i| x.status(i) == Status::Floor && Some(i) != self.target)
+                .collect();
+            if !others.is_empty() && unit_f64(rng) < self.switch {
+                self.target = Some(others[uniform_index(rng, others.len())]);
+            }
+        }
+        let goal = match (self.holding, self.target) {
+            (Some(_), _) => domain.objects(),
+            (None, Some(t)) => t,
+            (None, None) => return Action::Wait,
+        };
+        let here = domain.distance(goal, x.human());
+        Action::ALL
+            .into_iter()
+            .find(|&a| domain.distance(goal, domain.next_cell(x.human(), a)) < here)
+            .unwrap_or(Action::Wait)
+    }
+
+    fn observe(&mut self, domain: &Domain, next: Observed, _: &mut dyn Rng) {
+        self.retarget(domain, next);
+    }
+}
+
+/// The robot's own model of the human: the intention drawn at the start from the redraw,
+/// actions drawn from the Boltzmann model, the intention updated by the model's rules.
+#[derive(Clone, Debug)]
+pub struct ModelHuman {
+    intention: Intention,
+}
+
+impl Default for ModelHuman {
+    fn default() -> Self {
+        ModelHuman {
+            intention: Intention::None,
+        }
+    }
+}
+
+fn sample_intention(
+    domain: &Domain,
+    dist: &tandem_model::IntentionDist,
+    rng: &mut dyn Rng,
+) -> Intention {
+    let k = domain.objects();
+    let label = sample_weighted(rng, &dist[..=k], 1.0);
+    Intention::from_label(label, k)
+}
+
+impl Human for ModelHuman {
+    fn reset(&mut self, domain: &Domain, x: Observed, rng: &mut dyn Rng) {
+        self.intention = sample_intention(domain, &domain.redraw(x), rng);
+    }
+
+    fn intention(&self) -> Intention {
+        self.intention
+    }
+
+    fn act(&mut self, domain: &Domain, x: Observed, rng: &mut dyn Rng) -> Action {
+        let p = domain.human_action_probs(x, self.intention);
+        Action::from_index(sample_weighted(rng, &p, 1.0))
+    }
+
+    fn observe(&mut self, domain: &Domain, next: Observed, rng: &mut dyn Rng) {
+        let dist = domain.next_intention(self.intention, next);
+        self.intention = sample_intention(domain, &dist, rng);
+    }
+}

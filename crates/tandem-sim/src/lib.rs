@@ -1,0 +1,283 @@
+//! The simulation loop of tandem, written once: a robot policy acts in a [`World`] (the
+//! arranging-objects mission with a simulated human, or any model sampled through its
+//! generative step), its belief is updated only from what it sees, and each episode's
+//! events and returns are recorded. Batches run in parallel with rayon and give the same
+//! numbers on 1 thread or 16: episode i draws from its own `rand_chacha` streams, derived
+//! from (batch seed, i), and results are gathered in episode order.
+
+mod stats;
+mod world;
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use rayon::prelude::*;
+use serde::Serialize;
+use tandem_model::{Event, Events};
+use tandem_pomdp::{BeliefError, Policy};
+
+pub use stats::{Stat, Summary, Z95, Z99, mean_interval};
+pub use world::{DomainView, DomainWorld, ModelWorld, Outcome, Start, World, event_names};
+
+/// Why a simulation stopped with an error.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The true state left the states the robot's model knows (possible only when the
+    /// human model gives some move probability 0, e.g. with an extreme rationality).
+    #[error(
+        "the simulated human reached a state outside the robot's model; the model deems that \
+         move impossible (lower the human model's rationality)"
+    )]
+    OutsideModel,
+    /// The belief could not be updated.
+    #[error("belief update failed: {0}")]
+    Belief(#[from] BeliefError),
+}
+
+/// The metrics of one episode.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct EpisodeMetrics {
+    /// Steps until the mission was complete, or the horizon when it was cut off.
+    pub steps: u32,
+    /// Whether every object reached the box.
+    pub completed: bool,
+    /// Σ γ^t r_t.
+    pub discounted_return: f64,
+    /// Σ r_t.
+    pub total_return: f64,
+    /// Collision + HumanBlocked + TookIntended.
+    pub conflicts: u32,
+    /// The robot tried to move into the human.
+    pub collisions: u32,
+    /// The human tried to move into the robot.
+    pub human_blocked: u32,
+    /// The robot took the object the human intended.
+    pub took_intended: u32,
+    /// The robot moved into a wall or off the grid.
+    pub bumps: u32,
+    /// Objects the robot put in the box.
+    pub robot_deliveries: u32,
+    /// Objects the human put in the box.
+    pub human_deliveries: u32,
+    /// Times the robot's model gave a step probability 0 and the belief restarted from the
+    /// model's prior (0 unless the human model is extreme).
+    pub belief_resets: u32,
+}
+
+impl EpisodeMetrics {
+    fn record(&mut self, t: u32, discount_t: f64, reward: f64, ev: Events) {
+        self.steps = t + 1;
+        self.discounted_return += discount_t * reward;
+        self.total_return += reward;
+        let count = |e: Event| ev.contains(e) as u32;
+        self.collisions += count(Event::Collision);
+        self.human_blocked += count(Event::HumanBlocked);
+        self.took_intended += count(Event::TookIntended);
+        self.bumps += count(Event::Bump);
+        self.robot_deliveries += count(Event::DeliveredByRobot);
+        self.human_deliveries += count(Event::DeliveredByHuman);
+        self.conflicts = self.collisions + self.human_blocked + self.took_intended;
+        self.completed |= ev.contains(Event::Completed);
+    }
+}
+
+/// One step of a trace: the state before the step, the robot's belief, both actions, and
+/// what happened.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TraceStep {
+    /// The step number, from 0.
+    pub t: u32,
+    /// The true state before the step (domain worlds).
+    pub state: Option<DomainView>,
+    /// The MOMDP index of the observed part before the step.
+    pub observed: usize,
+    /// The robot's belief before the step: (hidden value, probability).
+    pub belief: Vec<(String, f64)>,
+    /// The robot's action.
+    pub robot_action: String,
+    /// The human's action (domain worlds).
+    pub human_action: Option<String>,
+    /// The events of the step.
+    pub events: Vec<&'static str>,
+    /// Its reward.
+    pub reward: f64,
+}
+
+/// A whole episode, step by step, for rendering and debugging.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Trace {
+    /// The batch seed.
+    pub seed: u64,
+    /// The episode index.
+    pub episode: u64,
+    /// Every step.
+    pub steps: Vec<TraceStep>,
+    /// The state after the last step.
+    pub final_state: Option<DomainView>,
+    /// The robot's belief after the last step.
+    pub final_belief: Vec<(String, f64)>,
+    /// The episode's metrics.
+    pub metrics: EpisodeMetrics,
+}
+
+/// The two RNG streams of episode `index` of a batch with `seed`: one for the world (the
+/// human, the sampled dynamics), one for the robot's policy, so that a policy that draws
+/// more or fewer numbers does not change what the human does.
+pub fn episode_rngs(seed: u64, index: u64) -> (ChaCha8Rng, ChaCha8Rng) {
+    let mut world = ChaCha8Rng::seed_from_u64(seed);
+    world.set_stream(2 * index);
+    let mut robot = ChaCha8Rng::seed_from_u64(seed);
+    robot.set_stream(2 * index + 1);
+    (world, robot)
+}
+
+/// Runs episode `index` of a batch: at most `horizon` steps, stopping when the mission is
+/// complete. With `trace`, every step is recorded.
+pub fn run_episode<W: World + ?Sized>(
+    world: &mut W,
+    policy: &dyn Policy,
+    seed: u64,
+    index: u64,
+    horizon: u32,
+    trace: bool,
+) -> Result<(EpisodeMetrics, Option<Trace>), SimError> {
+    let (mut world_rng, mut robot_rng) = episode_rngs(seed, index);
+    let start = world.reset(&mut world_rng)?;
+    let gamma = world.model().discount();
+    let mut belief = start.belief;
+    let mut buffer: Vec<f64> = Vec::with_capacity(belief.probs().len());
+    let mut metrics = EpisodeMetrics::default();
+    let mut steps = Vec::new();
+    let mut discount_t = 1.0;
+    let named = |world: &W, b: &tandem_pomdp::Belief| -> Vec<(String, f64)> {
+        world
+            .hidden_names(b.observed())
+            .into_iter()
+            .zip(b.probs().iter().copied())
+            .collect()
+    };
+    for t in 0..horizon {
+        let action = policy.action(&belief, &mut robot_rng);
+        let before = trace.then(|| (world.view(), named(world, &belief)));
+        let out = world.step(action, &mut world_rng)?;
+        metrics.record(t, discount_t, out.reward, out.events);
+        discount_t *= gamma;
+        if let Some((state, b)) = before {
+            steps.push(TraceStep {
+                t,
+                state,
+                observed: belief.observed(),
+                belief: b,
+                robot_action: world.action_name(action),
+                human_action: out.human_action.map(|a| a.name().to_string()),
+                events: event_names(out.events),
+                reward: out.reward,
+            });
+        }
+        let mut probs = std::mem::take(&mut buffer);
+        match world
+            .model()
+            .update_into(&belief, action, out.observed, out.observation, &mut probs)
+        {
+            Ok(_) => {
+                let old = std::mem::replace(
+                    &mut belief,
+                    tandem_pomdp::Belief::from_raw(out.observed, probs),
+                );
+                buffer = old.into_probs();
+            }
+            Err(BeliefError::ImpossibleObservation { .. }) => {
+                metrics.belief_resets += 1;
+                buffer = probs;
+                belief = world.fallback_belief(out.observed);
+            }
+            Err(e) => return Err(e.into()),
+        }
+        if out.done {
+            break;
+        }
+    }
+    let trace = trace.then(|| Trace {
+        seed,
+        episode: index,
+        steps,
+        final_state: world.view(),
+        final_belief: named(world, &belief),
+        metrics: metrics.clone(),
+    });
+    Ok((metrics, trace))
+}
+
+/// What a batch runs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BatchConfig {
+    /// How many episodes.
+    pub episodes: u64,
+    /// The batch seed.
+    pub seed: u64,
+    /// The cut-off of each episode, in steps.
+    pub horizon: u32,
+}
+
+/// The result of a batch.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BatchResult {
+    /// The configuration.
+    pub config: BatchConfig,
+    /// The metrics of each finished episode, with its index, in index order.
+    pub episodes: Vec<(u64, EpisodeMetrics)>,
+    /// Whether the batch was interrupted before every episode finished.
+    pub partial: bool,
+    /// Means, standard deviations and 95% intervals over the finished episodes.
+    pub summary: Summary,
+}
+
+/// Runs a batch of episodes in parallel on the current rayon pool. `make_world` builds a
+/// fresh world (and human) for each episode; `progress` is called with the number of
+/// episodes finished so far; setting `interrupt` stops starting new episodes, and the
+/// result then holds the finished ones, marked partial.
+pub fn run_batch<W, F>(
+    make_world: F,
+    policy: &dyn Policy,
+    config: BatchConfig,
+    progress: &(dyn Fn(u64) + Sync),
+    interrupt: Option<&AtomicBool>,
+) -> Result<BatchResult, SimError>
+where
+    W: World,
+    F: Fn() -> W + Sync,
+{
+    let done = AtomicUsize::new(0);
+    let results: Vec<Option<Result<EpisodeMetrics, SimError>>> = (0..config.episodes)
+        .into_par_iter()
+        .map(|i| {
+            if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                return None;
+            }
+            let mut world = make_world();
+            let r = run_episode(&mut world, policy, config.seed, i, config.horizon, false)
+                .map(|(m, _)| m);
+            let n = done.fetch_add(1, Ordering::Relaxed) as u64 + 1;
+            progress(n);
+            Some(r)
+        })
+        .collect();
+    let mut episodes = Vec::with_capacity(results.len());
+    let mut partial = false;
+    for (i, r) in results.into_iter().enumerate() {
+        match r {
+            Some(Ok(m)) => episodes.push((i as u64, m)),
+            Some(Err(e)) => return Err(e),
+            None => partial = true,
+        }
+    }
+    let summary = Summary::of(episodes.iter().map(|(_, m)| m));
+    Ok(BatchResult {
+        config,
+        episodes,
+        partial,
+        summary,
+    })
+}

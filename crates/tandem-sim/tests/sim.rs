@@ -1,0 +1,365 @@
+//! The simulation loop: a scripted episode with every event kind, reproducible batches,
+//! belief invariants, and simulated returns against the solvers' values.
+
+use std::sync::Mutex;
+
+use rand::Rng;
+use tandem_humans::{Human, HumanKind};
+use tandem_model::{Action, Cell, Domain, DomainModel, Intention, Observed, Scenario};
+use tandem_pomdp::{Belief, Policy};
+use tandem_sim::{BatchConfig, DomainWorld, ModelWorld, Z99, run_batch, run_episode};
+use tandem_solvers::{Sweep, Termination, solve_qmdp};
+
+use Action::{East, Wait, West};
+
+/// A human that plays a fixed list of actions with a fixed intention.
+struct Scripted {
+    actions: Vec<Action>,
+    t: usize,
+    intention: Intention,
+}
+
+impl Human for Scripted {
+    fn reset(&mut self, _: &Domain, _: Observed, _: &mut dyn Rng) {
+        self.t = 0;
+    }
+    fn intention(&self) -> Intention {
+        self.intention
+    }
+    fn act(&mut self, _: &Domain, _: Observed, _: &mut dyn Rng) -> Action {
+        self.t += 1;
+        self.actions.get(self.t - 1).copied().unwrap_or(Wait)
+    }
+    fn observe(&mut self, _: &Domain, _: Observed, _: &mut dyn Rng) {}
+}
+
+/// A robot that plays a fixed list of actions.
+struct Replay(Mutex<Vec<Action>>);
+
+impl Policy for Replay {
+    fn action(&self, _: &Belief, _: &mut dyn Rng) -> usize {
+        let mut v = self.0.lock().unwrap();
+        if v.is_empty() {
+            Wait.index()
+        } else {
+            v.remove(0).index()
+        }
+    }
+}
+
+/// A 5×1 corridor: objects at 0 and 4, the box at 2, the robot on 3, the human on 1.
+fn corridor() -> DomainModel {
+    let mut s = Scenario::embedded("paper").unwrap();
+    s.width = 5;
+    s.height = 1;
+    s.objects = vec![Cell::new(0, 0), Cell::new(4, 0)];
+    s.box_cell = Cell::new(2, 0);
+    s.robot_start = Cell::new(3, 0);
+    s.human_start = Cell::new(1, 0);
+    DomainModel::new(s).unwrap()
+}
+
+#[test]
+fn a_scripted_episode_raises_every_event_where_expected() {
+    let dm = corridor();
+    let momdp = dm.momdp();
+    let human = Scripted {
+        actions: vec![Wait, East, East, East, West, West, West, East, East],
+        t: 0,
+        intention: Intention::Object(1),
+    };
+    let robot = Replay(Mutex::new(vec![
+        East, East, West, Wait, West, West, East, Wait, Wait,
+    ]));
+    let mut world = DomainWorld::new(&dm, &momdp, Box::new(human));
+    let (m, trace) = run_episode(&mut world, &robot, 1, 0, 50, true).unwrap();
+    let trace = trace.unwrap();
+    let events: Vec<String> = trace
+        .steps
+        .iter()
+        .map(|s| {
+            format!(
+                "{} {} {:?}",
+                s.robot_action,
+                s.human_action.clone().unwrap(),
+                s.events
+            )
+        })
+        .collect();
+    assert_eq!(
+        events,
+        [
+            r#"east wait ["TookIntended"]"#,
+            r#"east east ["Bump"]"#,
+            r#"west east ["Collision"]"#,
+            r#"wait east ["HumanBlocked"]"#,
+            r#"west west []"#,
+            r#"west west ["Delivered(Robot)"]"#,
+            r#"east west []"#,
+            r#"wait east []"#,
+            r#"wait east ["Delivered(Human)", "Completed"]"#,
+        ]
+    );
+    assert_eq!((m.steps, m.completed), (9, true));
+    assert_eq!(
+        (m.took_intended, m.bumps, m.collisions, m.human_blocked),
+        (1, 1, 1, 1)
+    );
+    assert_eq!(
+        (m.conflicts, m.robot_deliveries, m.human_deliveries),
+        (3, 1, 1)
+    );
+    assert_eq!(
+        m.total_return,
+        -50.0 - 1.0 - 50.0 - 20.0 + 10.0 + 10.0 + 50.0
+    );
+    assert_eq!(m.belief_resets, 0);
+    // The trace serialises for rendering.
+    let json = serde_json::to_value(&trace).unwrap();
+    assert_eq!(
+        json["steps"][0]["state"]["robot"],
+        serde_json::json!([3, 0])
+    );
+    assert_eq!(
+        json["final_state"]["objects"],
+        serde_json::json!(["boxed", "boxed"])
+    );
+}
+
+fn paper() -> DomainModel {
+    DomainModel::new(Scenario::embedded("paper").unwrap()).unwrap()
+}
+
+#[test]
+fn a_batch_is_bit_identical_on_one_thread_and_on_four() {
+    let dm = paper();
+    let momdp = dm.momdp();
+    let qmdp = solve_qmdp(
+        &momdp,
+        Sweep::GaussSeidel,
+        &Termination::new(1e-6).unwrap(),
+        |_| {},
+    )
+    .unwrap()
+    .policy;
+    let config = BatchConfig {
+        episodes: 300,
+        seed: 42,
+        horizon: 200,
+    };
+    let run = |threads: usize, human: HumanKind| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            run_batch(
+                || DomainWorld::new(&dm, &momdp, human.build()),
+                &qmdp,
+                config,
+                &|_| {},
+                None,
+            )
+            .unwrap()
+        })
+    };
+    for human in HumanKind::ALL {
+        let one = run(1, human);
+        assert_eq!(one, run(4, human), "{human}");
+        assert!(!one.partial);
+        assert_eq!(one.episodes.len(), 300);
+    }
+}
+
+#[test]
+fn an_interrupted_batch_keeps_the_finished_episodes_and_says_partial() {
+    let dm = paper();
+    let momdp = dm.momdp();
+    let qmdp = solve_qmdp(
+        &momdp,
+        Sweep::GaussSeidel,
+        &Termination::new(1e-6).unwrap(),
+        |_| {},
+    )
+    .unwrap()
+    .policy;
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let config = BatchConfig {
+        episodes: 1000,
+        seed: 1,
+        horizon: 200,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let result = pool.install(|| {
+        run_batch(
+            || DomainWorld::new(&dm, &momdp, HumanKind::Random.build()),
+            &qmdp,
+            config,
+            &|done| {
+                if done == 10 {
+                    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+            },
+            Some(&stop),
+        )
+        .unwrap()
+    });
+    assert!(result.partial);
+    assert_eq!(result.episodes.len(), 10);
+    assert_eq!(result.summary.episodes, 10);
+}
+
+#[test]
+fn the_belief_stays_normalised_and_is_certain_while_the_human_carries_an_object() {
+    let dm = paper();
+    let momdp = dm.momdp();
+    let qmdp = solve_qmdp(
+        &momdp,
+        Sweep::GaussSeidel,
+        &Termination::new(1e-6).unwrap(),
+        |_| {},
+    )
+    .unwrap()
+    .policy;
+    let mut carried = 0;
+    for human in HumanKind::ALL {
+        for episode in 0..20 {
+            let mut world = DomainWorld::new(&dm, &momdp, human.build());
+            let (m, trace) = run_episode(&mut world, &qmdp, 5, episode, 200, true).unwrap();
+            assert_eq!(m.belief_resets, 0);
+            for step in trace.unwrap().steps {
+                let total: f64 = step.belief.iter().map(|(_, p)| p).sum();
+                assert!((total - 1.0).abs() < 1e-9);
+                assert!(step.belief.iter().all(|(_, p)| *p >= 0.0));
+                if let Some(i) = step.state.as_ref().unwrap().human_load {
+                    assert_eq!(step.belief, vec![(format!("o{i}"), 1.0)]);
+                    carried += 1;
+                }
+            }
+        }
+    }
+    assert!(carried > 0, "some human carried an object");
+}
+
+/// The mean discounted return of `episodes` with the model human, and its 99% half-width.
+fn simulated(
+    dm: &DomainModel,
+    momdp: &tandem_pomdp::Momdp,
+    policy: &dyn Policy,
+    episodes: u64,
+    horizon: u32,
+) -> (f64, f64) {
+    let config = BatchConfig {
+        episodes,
+        seed: 2009,
+        horizon,
+    };
+    let r = run_batch(
+        || DomainWorld::new(dm, momdp, HumanKind::Model.build()),
+        policy,
+        config,
+        &|_| {},
+        None,
+    )
+    .unwrap();
+    let s = r.summary.discounted_return;
+    (s.mean, s.half_width(Z99, r.summary.episodes))
+}
+
+#[test]
+fn with_the_intention_always_known_qmdps_value_is_what_the_model_human_gets() {
+    // One object and idle weight 0: the intention is always the one object (or the box
+    // while carrying it), so QMDP is optimal and V(b0) is the expected return.
+    let mut s = Scenario::embedded("paper").unwrap();
+    s.objects = vec![Cell::new(0, 0)];
+    s.human_model.idle = 0.0;
+    let dm = DomainModel::new(s).unwrap();
+    let momdp = dm.momdp();
+    let solved = solve_qmdp(
+        &momdp,
+        Sweep::GaussSeidel,
+        &Termination::new(1e-9).unwrap(),
+        |_| {},
+    )
+    .unwrap();
+    let v0 = solved.report.value_b0;
+    let (mean, half) = simulated(&dm, &momdp, &solved.policy, 20_000, 400);
+    assert!(
+        (mean - v0).abs() <= half,
+        "V(b0) = {v0}, simulated {mean} ± {half}"
+    );
+}
+
+#[test]
+fn on_paper_qmdps_value_is_an_upper_bound_of_the_model_humans_return() {
+    let dm = paper();
+    let momdp = dm.momdp();
+    let solved = solve_qmdp(
+        &momdp,
+        Sweep::GaussSeidel,
+        &Termination::new(1e-9).unwrap(),
+        |_| {},
+    )
+    .unwrap();
+    let v0 = solved.report.value_b0;
+    let (mean, half) = simulated(&dm, &momdp, &solved.policy, 5_000, 400);
+    assert!(mean <= v0 + half, "V(b0) = {v0}, simulated {mean} ± {half}");
+}
+
+#[test]
+fn a_pomdp_file_world_samples_the_model_and_tracks_the_belief() {
+    let tiger = tandem_pomdp::parse_pomdp(
+        "discount: 0.95 values: reward states: left right actions: listen open-left open-right
+         observations: hear-left hear-right
+         T: listen identity  T: open-left uniform  T: open-right uniform
+         O: listen 0.85 0.15 0.15 0.85  O: open-left uniform  O: open-right uniform
+         R: listen : * : * : * -1
+         R: open-left : left : * : * -100  R: open-left : right : * : * 10
+         R: open-right : left : * : * 10  R: open-right : right : * : * -100",
+    )
+    .unwrap();
+    let config = BatchConfig {
+        episodes: 2000,
+        seed: 3,
+        horizon: 100,
+    };
+    // Listening forever earns exactly -1 per step.
+    struct Listen;
+    impl Policy for Listen {
+        fn action(&self, _: &Belief, _: &mut dyn Rng) -> usize {
+            0
+        }
+    }
+    let r = run_batch(|| ModelWorld::new(&tiger), &Listen, config, &|_| {}, None).unwrap();
+    assert_eq!(r.summary.total_return.mean, -100.0);
+    assert_eq!(r.summary.total_return.std, 0.0);
+    let discounted = -(1.0 - 0.95f64.powi(100)) / (1.0 - 0.95);
+    assert!((r.summary.discounted_return.mean - discounted).abs() < 1e-9);
+    // QMDP listens until it is fairly sure (twice the same way), then opens: it earns far
+    // more, which it can only do if its belief follows what it hears.
+    let solved = solve_qmdp(
+        &tiger,
+        Sweep::GaussSeidel,
+        &Termination::new(1e-9).unwrap(),
+        |_| {},
+    )
+    .unwrap();
+    let r = run_batch(
+        || ModelWorld::new(&tiger),
+        &solved.policy,
+        config,
+        &|_| {},
+        None,
+    )
+    .unwrap();
+    assert_eq!(r.summary.steps.mean, 100.0);
+    assert!(
+        r.summary.total_return.mean > 50.0,
+        "{:?}",
+        r.summary.total_return
+    );
+    assert_eq!(r.summary.conflicts.mean, 0.0);
+}

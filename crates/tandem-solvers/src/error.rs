@@ -1,0 +1,86 @@
+//! Typed errors of the solvers: why a model or a parameter was refused before solving.
+
+/// Why a solver refused to start.
+///
+/// Not converging is never an error: a solver that runs out of iterations, time or patience
+/// returns its best policy with a [`crate::TerminationReason`] saying why it stopped.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolverError {
+    /// The model's discount is 1 (or above, which a valid model never has).
+    #[error(
+        "{solver} refuses this model: its discount is {discount}, and a discounted solver \
+         needs a discount below 1: without discounting, value iteration has no convergence \
+         guarantee (the Bellman update is no longer a contraction, and values can grow \
+         without bound), so it might never stop"
+    )]
+    Undiscounted {
+        /// The solver that refused.
+        solver: &'static str,
+        /// The model's discount.
+        discount: f64,
+    },
+    /// The belief grid would have more vertices than the configured limit.
+    #[error(
+        "the belief grid at resolution {resolution} would have {} vertices, more than the \
+         limit of {limit} (lower the resolution or raise the limit)",
+        count(*vertices)
+    )]
+    GridTooLarge {
+        /// The resolution asked for.
+        resolution: u32,
+        /// The number of vertices it would have (saturating at `u128::MAX`).
+        vertices: u128,
+        /// The configured limit on vertices.
+        limit: u64,
+    },
+    /// The belief-grid MDP would need more memory than the configured limit.
+    #[error(
+        "the belief-grid MDP at resolution {resolution} ({vertices} vertices) needs at least \
+         {bytes} bytes, more than the limit of {limit} bytes (lower the resolution or raise \
+         the limit)"
+    )]
+    GridTooManyBytes {
+        /// The resolution asked for.
+        resolution: u32,
+        /// The number of grid vertices.
+        vertices: u64,
+        /// The bytes needed: an estimate before building, or what had been built when the
+        /// limit was crossed.
+        bytes: u64,
+        /// The configured limit in bytes.
+        limit: u64,
+    },
+    /// The model given to the MMDP solver is not a joint-action MDP of the expected shape.
+    #[error("mmdp refuses this model: it is not a joint-action MDP ({reason})")]
+    NotAJointModel {
+        /// What does not fit.
+        reason: String,
+    },
+    /// A solver parameter is out of its range.
+    #[error("invalid {name}: {reason}")]
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// Why it was refused.
+        reason: String,
+    },
+}
+
+/// A vertex count for a message: exact, or a floor when it saturated.
+fn count(vertices: u128) -> String {
+    if vertices == u128::MAX {
+        format!("more than {:.1e}", u128::MAX as f64)
+    } else {
+        vertices.to_string()
+    }
+}
+
+/// Refuses an undiscounted model on behalf of `solver`.
+pub(crate) fn check_discounted(solver: &'static str, discount: f64) -> Result<(), SolverError> {
+    if discount < 1.0 {
+        Ok(())
+    } else {
+        Err(SolverError::Undiscounted { solver, discount })
+    }
+}
