@@ -32,11 +32,11 @@ pub struct Fig2Config {
 
 impl Fig2Config {
     /// The figure as `cargo xtask reproduce` makes it: `grid-3` ... `grid-6` for every
-    /// solver, `grid-8` and `grid-10` for QMDP and MMDP.
+    /// solver, `grid-8`, `grid-10` and `grid-12` for QMDP and MMDP.
     pub fn full() -> Self {
         Fig2Config {
             paper_grids: (3..=6).collect(),
-            large_grids: vec![8, 10],
+            large_grids: vec![8, 10, 12],
             resolution: 2,
             epsilon: 1e-6,
         }

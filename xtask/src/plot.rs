@@ -61,6 +61,11 @@ pub fn fig2_svg(fig: &Fig2, timings: &Fig2Timings) -> PlotResult<String> {
         );
 
         // States.
+        let min_states = fig
+            .rows
+            .iter()
+            .map(|r| r.mmdp_states as f64)
+            .fold(f64::INFINITY, f64::min);
         let max_states = fig
             .rows
             .iter()
@@ -74,7 +79,10 @@ pub fn fig2_svg(fig: &Fig2, timings: &Fig2Timings) -> PlotResult<String> {
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(70)
-            .build_cartesian_2d(x_lo..x_hi, (100f64..max_states * 3.0).log_scale())
+            .build_cartesian_2d(
+                x_lo..x_hi,
+                ((min_states / 3.0).max(1.0)..max_states * 3.0).log_scale(),
+            )
             .map_err(err)?;
         chart
             .configure_mesh()
