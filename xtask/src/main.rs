@@ -4,6 +4,9 @@
 //!   in `fixtures/` (`fig2.json`, `fig2-timings.json`, `fig3.json`) and their plots
 //!   (`fig2.svg`, `fig3.svg`); with `--check`, recomputes the data and fails with a diff
 //!   when a committed fixture is stale, writing nothing.
+//! - `cargo xtask fuzz [--seconds N]`: runs every fuzz target of `fuzz/` for N seconds each
+//!   (default 60) with cargo-fuzz on stable (`-s none`), starting from the seed corpora in
+//!   `fuzz/seeds/`, and reports the executions per target and in total.
 //! - `cargo xtask lint`: `cargo fmt --check` and `cargo clippy -D warnings` over the
 //!   workspace, the checks every commit must pass.
 
@@ -20,6 +23,7 @@ const USAGE: &str = "usage: cargo xtask <task>
 tasks:
   reproduce [--check]   regenerate the paper's Figure 2 and 3 data and plots in fixtures/;
                         --check recomputes the data and fails if a committed fixture is stale
+  fuzz [--seconds N]    run every fuzz target for N seconds (default 60) and count executions
   lint                  cargo fmt --check and cargo clippy -D warnings";
 
 fn main() -> ExitCode {
@@ -29,6 +33,14 @@ fn main() -> ExitCode {
         ["reproduce"] => reproduce(false),
         ["reproduce", "--check"] => reproduce(true),
         ["lint"] => lint(),
+        ["fuzz"] => fuzz(60),
+        ["fuzz", "--seconds", n] => match n.parse() {
+            Ok(n) if n > 0 => fuzz(n),
+            _ => {
+                eprintln!("error: --seconds needs a positive whole number, not `{n}`");
+                ExitCode::from(2)
+            }
+        },
         [] => {
             eprintln!("{USAGE}");
             ExitCode::from(2)
@@ -172,4 +184,80 @@ fn lint() -> ExitCode {
         }
     }
     ExitCode::SUCCESS
+}
+
+/// The fuzz targets of `fuzz/`.
+const FUZZ_TARGETS: [&str; 3] = ["pomdp_parser", "scenario_loader", "policy_decoder"];
+
+fn fuzz(seconds: u64) -> ExitCode {
+    let fuzz_dir = root().join("fuzz");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let installed = Command::new(&cargo)
+        .args(["fuzz", "--version"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !installed {
+        eprintln!("error: cargo-fuzz is not installed; install it with `cargo install cargo-fuzz`");
+        return ExitCode::FAILURE;
+    }
+    let mut total = 0u64;
+    let mut failed = Vec::new();
+    for target in FUZZ_TARGETS {
+        let corpus = fuzz_dir.join("corpus").join(target);
+        let seeds = fuzz_dir.join("seeds").join(target);
+        if let Err(e) = std::fs::create_dir_all(&corpus) {
+            eprintln!("error: cannot create {}: {e}", corpus.display());
+            return ExitCode::FAILURE;
+        }
+        if let Ok(entries) = std::fs::read_dir(&seeds) {
+            for entry in entries.flatten() {
+                let _ = std::fs::copy(entry.path(), corpus.join(entry.file_name()));
+            }
+        }
+        eprintln!("xtask: fuzzing {target} for {seconds} s");
+        let out = Command::new(&cargo)
+            .current_dir(&fuzz_dir)
+            .args(["fuzz", "run", "-s", "none", "-O", target])
+            .arg(&corpus)
+            .args([
+                "--",
+                &format!("-max_total_time={seconds}"),
+                "-print_final_stats=1",
+                "-rss_limit_mb=2048",
+            ])
+            .output();
+        let out = match out {
+            Ok(o) => o,
+            Err(e) => {
+                eprintln!("error: cannot run cargo fuzz: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
+        let log = String::from_utf8_lossy(&out.stderr);
+        let execs: u64 = log
+            .lines()
+            .find_map(|l| l.strip_prefix("stat::number_of_executed_units:"))
+            .and_then(|n| n.trim().parse().ok())
+            .unwrap_or(0);
+        total += execs;
+        if out.status.success() {
+            eprintln!("xtask: {target}: {execs} executions, no crash");
+        } else {
+            let tail: Vec<&str> = log.lines().rev().take(30).collect();
+            eprintln!(
+                "xtask: {target} FAILED after {execs} executions (artifacts in fuzz/artifacts/{target}):"
+            );
+            for line in tail.iter().rev() {
+                eprintln!("  {line}");
+            }
+            failed.push(target);
+        }
+    }
+    eprintln!("xtask: {total} executions in all");
+    if failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("xtask: crashes in {}", failed.join(", "));
+        ExitCode::FAILURE
+    }
 }

@@ -81,10 +81,11 @@ fn read(path: &Path) -> Result<Vec<u8>> {
     fs::read(path).with_context(|| format!("cannot read {}", path.display()))
 }
 
-fn is_pomdp_path(path: &Path) -> bool {
+/// The file's extension in lower case.
+fn extension(path: &Path) -> Option<String> {
     path.extension()
         .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("pomdp"))
+        .map(str::to_ascii_lowercase)
 }
 
 /// Loads the model named by `spec`: an embedded scenario, a scenario TOML file or a
@@ -113,7 +114,13 @@ pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
         bail!("cannot read {spec}: no such file");
     }
     let bytes = read(&path)?;
-    if is_pomdp_path(&path) || !looks_like_toml(&bytes) {
+    // The extension decides; without one, the content does.
+    let pomdp = match extension(&path).as_deref() {
+        Some("pomdp") => true,
+        Some("toml") => false,
+        _ => !looks_like_toml(&bytes),
+    };
+    if pomdp {
         let options = ParseOptions {
             max_bytes: limits.max_bytes,
         };

@@ -210,6 +210,9 @@ pub fn run_episode<W: World + ?Sized>(
     Ok((metrics, trace))
 }
 
+/// Episodes per parallel chunk of a batch.
+const BATCH_CHUNK: u64 = 4096;
+
 /// What a batch runs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct BatchConfig {
@@ -250,28 +253,39 @@ where
     F: Fn() -> W + Sync,
 {
     let done = AtomicUsize::new(0);
-    let results: Vec<Option<Result<EpisodeMetrics, SimError>>> = (0..config.episodes)
-        .into_par_iter()
-        .map(|i| {
-            if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
-                return None;
-            }
-            let mut world = make_world();
-            let r = run_episode(&mut world, policy, config.seed, i, config.horizon, false)
-                .map(|(m, _)| m);
-            let n = done.fetch_add(1, Ordering::Relaxed) as u64 + 1;
-            progress(n);
-            Some(r)
-        })
-        .collect();
-    let mut episodes = Vec::with_capacity(results.len());
+    let mut episodes = Vec::with_capacity(config.episodes.min(1 << 20) as usize);
     let mut partial = false;
-    for (i, r) in results.into_iter().enumerate() {
-        match r {
-            Some(Ok(m)) => episodes.push((i as u64, m)),
-            Some(Err(e)) => return Err(e),
-            None => partial = true,
+    // Episodes run in fixed chunks so that an interrupt is seen between chunks even in a
+    // batch of billions; the chunking does not depend on the thread count.
+    let mut start = 0;
+    while start < config.episodes {
+        if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+            partial = true;
+            break;
         }
+        let end = (start + BATCH_CHUNK).min(config.episodes);
+        let results: Vec<Option<Result<EpisodeMetrics, SimError>>> = (start..end)
+            .into_par_iter()
+            .map(|i| {
+                if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                    return None;
+                }
+                let mut world = make_world();
+                let r = run_episode(&mut world, policy, config.seed, i, config.horizon, false)
+                    .map(|(m, _)| m);
+                let n = done.fetch_add(1, Ordering::Relaxed) as u64 + 1;
+                progress(n);
+                Some(r)
+            })
+            .collect();
+        for (i, r) in (start..end).zip(results) {
+            match r {
+                Some(Ok(m)) => episodes.push((i, m)),
+                Some(Err(e)) => return Err(e),
+                None => partial = true,
+            }
+        }
+        start = end;
     }
     let summary = Summary::of(episodes.iter().map(|(_, m)| m));
     Ok(BatchResult {

@@ -169,6 +169,12 @@ pub enum SyntaxErrorKind {
     /// Bytes that are not UTF-8 text.
     #[error("the file is not UTF-8 text")]
     NotUtf8,
+    /// Nothing but whitespace and comments.
+    #[error(
+        "the file is empty: a .pomdp file starts with `discount:`, `values:`, `states:`, \
+         `actions:` and `observations:`"
+    )]
+    EmptyFile,
 }
 
 /// Why a `.pomdp` file was refused.
@@ -319,6 +325,9 @@ impl<'a> Parser<'a> {
     }
 
     fn file(mut self) -> Result<Momdp> {
+        if let (Tok::Eof, pos) = self.lex.peek() {
+            return self.err(pos, SyntaxErrorKind::EmptyFile);
+        }
         self.preamble()?;
         let (tok, pos) = self.lex.peek();
         let (n_s, n_a, n_z) = match (&self.states, &self.actions, &self.observations) {
@@ -597,6 +606,16 @@ impl<'a> Parser<'a> {
         loop {
             let (tok, pos) = self.lex.peek();
             if !(tok.is_number() || tok == Tok::Minus) {
+                if k != expected && matches!(tok, Tok::Ident(_) | Tok::Bad(_)) {
+                    // A name inside a matrix (`NaN`, a typo) is the real problem.
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::Expected {
+                            expected: "a probability",
+                            found: tok.describe(),
+                        },
+                    );
+                }
                 if k != expected {
                     return self.err(
                         pos,
@@ -636,6 +655,15 @@ impl<'a> Parser<'a> {
         loop {
             let (tok, pos) = self.lex.peek();
             if !(tok.is_number() || matches!(tok, Tok::Minus | Tok::Plus)) {
+                if k != expected && matches!(tok, Tok::Ident(_) | Tok::Bad(_)) {
+                    return self.err(
+                        pos,
+                        SyntaxErrorKind::Expected {
+                            expected: "a number",
+                            found: tok.describe(),
+                        },
+                    );
+                }
                 if k != expected {
                     return self.err(
                         pos,
