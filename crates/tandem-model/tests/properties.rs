@@ -102,3 +102,147 @@ proptest! {
         }
     }
 }
+
+/// Every key of a scenario file, with a few wrong or odd values for each.
+const MUTATIONS: &[(&str, &[&str])] = &[
+    (
+        "width = 5",
+        &[
+            "width = 0",
+            "width = 300",
+            "width = -1",
+            "width = 2.5",
+            "width = \"5\"",
+            "width = 1",
+        ],
+    ),
+    (
+        "height = 5",
+        &["height = 0", "height = 1", "height = 70000"],
+    ),
+    (
+        "walls = []",
+        &[
+            "walls = [[2, 1]]",
+            "walls = [[9, 9]]",
+            "walls = [[0, 1], [1, 0]]",
+            "walls = [[4, 4]]",
+            "walls = 3",
+        ],
+    ),
+    (
+        "box = [2, 2]",
+        &[
+            "box = [0, 0]",
+            "box = [5, 5]",
+            "box = [2]",
+            "box = [2, 0]",
+            "box = []",
+        ],
+    ),
+    (
+        "objects = [[0, 0], [4, 0], [0, 4]]",
+        &[
+            "objects = []",
+            "objects = [[0, 0], [0, 0]]",
+            "objects = [[2, 2]]",
+            "objects = [[1, 1], [2, 1], [3, 1], [1, 3], [2, 3], [3, 3], [1, 2]]",
+            "objects = [[0, 0]]",
+        ],
+    ),
+    (
+        "robot_start = [4, 4]",
+        &[
+            "robot_start = [2, 0]",
+            "robot_start = [0, 0]",
+            "robot_start = [2, 2]",
+            "robot_start = [7, 1]",
+        ],
+    ),
+    (
+        "human_start = [2, 0]",
+        &[
+            "human_start = [4, 4]",
+            "human_start = [2, 2]",
+            "human_start = [4, 0]",
+        ],
+    ),
+    (
+        "discount = 0.95",
+        &[
+            "discount = 1.0",
+            "discount = -0.5",
+            "discount = nan",
+            "discount = 0.0",
+            "discount = inf",
+        ],
+    ),
+    (
+        "horizon = 200",
+        &["horizon = 0", "horizon = -3", "horizon = 1"],
+    ),
+    (
+        "deliver = 10.0",
+        &["deliver = nan", "deliver = -1e308", "deliver = inf"],
+    ),
+    (
+        "rationality = 2.0",
+        &[
+            "rationality = -2.0",
+            "rationality = 0.0",
+            "rationality = 1e6",
+            "rationality = nan",
+        ],
+    ),
+    (
+        "redraw_beta = 1.0",
+        &["redraw_beta = -1.0", "redraw_beta = 0.0"],
+    ),
+    ("idle = 0.1", &["idle = -0.1", "idle = 0.0", "idle = inf"]),
+    (
+        "switch = 0.05",
+        &[
+            "switch = 1.5",
+            "switch = 1.0",
+            "switch = -0.01",
+            "switch = 0.0",
+        ],
+    ),
+    ("name = \"paper\"", &["name = 3", "", "name = \"\""]),
+    ("[human_model]", &["[human]", "[human_model]\nextra = 1"]),
+];
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        ..ProptestConfig::default()
+    })]
+
+    /// Random mutations of a valid scenario file: the loader never panics; what it accepts
+    /// validates and builds; what it refuses it explains, naming the field or the line.
+    #[test]
+    fn mutated_scenario_files_are_accepted_valid_or_refused_with_a_reason(
+        picks in prop::collection::vec((0..MUTATIONS.len(), 0usize..8), 1..4),
+    ) {
+        let mut text = Scenario::embedded("paper").unwrap().to_toml();
+        for (key, choice) in picks {
+            let (from, tos) = MUTATIONS[key];
+            text = text.replacen(from, tos[choice % tos.len()], 1);
+        }
+        match Scenario::from_toml(&text) {
+            Ok(s) => {
+                s.validate().unwrap();
+                if s.width as usize * s.height as usize <= 16 {
+                    let dm = DomainModel::new(s).unwrap();
+                    prop_assert!(dm.momdp().num_states() > 0);
+                }
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                let named = msg.contains("line") || msg.contains(':') || msg.contains("missing");
+                prop_assert!(named && msg.len() > 10, "an unclear refusal: {msg}\n{text}");
+            }
+        }
+    }
+}

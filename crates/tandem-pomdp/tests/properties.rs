@@ -160,3 +160,55 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        ..ProptestConfig::default()
+    })]
+
+    /// Models given entry by entry with any numbers at all (negative, above 1, NaN,
+    /// infinite, rows that do not sum to 1): every accepted model is valid, every refused
+    /// one says which entry or row is wrong.
+    #[test]
+    fn arbitrary_entries_give_a_valid_model_or_a_named_refusal(
+        n_s in 1usize..4,
+        entries in prop::collection::vec(
+            (0usize..4, 0usize..2, 0usize..4,
+             prop_oneof![Just(0.5), Just(1.0), Just(0.25), -1.0f64..2.0, Just(f64::NAN), Just(f64::INFINITY)]),
+            0..16),
+        rewards in prop::collection::vec(prop_oneof![-10.0f64..10.0, Just(f64::NAN), Just(1e308)], 0..4),
+        discount in prop_oneof![0.0f64..1.0, Just(1.0), Just(1.5), Just(-0.1), Just(f64::NAN)],
+    ) {
+        let mut b = PomdpBuilder::new(Names::Count(n_s), Names::Count(2), Names::Count(1), discount);
+        for &(s, a, n, p) in &entries {
+            b.transition(s, a, n, p);
+        }
+        for (s, &r) in rewards.iter().enumerate() {
+            b.reward(s, 0, r);
+        }
+        b.initial(0, 1.0);
+        match b.build() {
+            Ok(m) => {
+                for s in 0..m.num_states() {
+                    for a in 0..m.num_actions() {
+                        let total: f64 = m.successors(s, a).1.iter().sum();
+                        prop_assert!((total - 1.0).abs() < 1e-12);
+                        prop_assert!(m.reward(s, a).is_finite());
+                    }
+                }
+                prop_assert!((0.0..=1.0).contains(&m.discount()));
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                prop_assert!(!msg.is_empty());
+                prop_assert!(
+                    msg.contains("T(") || msg.contains("R(") || msg.contains("discount")
+                        || msg.contains("out of range") || msg.contains("initial"),
+                    "an unclear refusal: {msg}"
+                );
+            }
+        }
+    }
+}
