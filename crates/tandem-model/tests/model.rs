@@ -300,3 +300,58 @@ fn statuses_and_loads_stay_consistent() {
         }
     }
 }
+
+#[test]
+fn the_two_by_twos_successors_written_out_by_hand() {
+    // Box (0,0), object (1,1), robot (1,0), human (0,1) heading for the object (β = 2):
+    // N reaches the box (distance 2), S and W bump into the edge (1), E takes the object
+    // (0), Wait stays (1). The robot waits.
+    let dm = layout(2, 2, &[], [0, 0], &[[1, 1]], [1, 0], [0, 1]);
+    let (d, sp) = (dm.domain(), dm.space());
+    let m = dm.momdp();
+    let e = |v: f64| v.exp();
+    let total = 1.0 + 3.0 * e(-2.0) + e(-4.0);
+    let (east, north, stay) = (1.0 / total, e(-4.0) / total, 3.0 * e(-2.0) / total);
+    // After a step that leaves the object on the floor the intention is kept with 0.95,
+    // else redrawn at the human's cell: object weight e^-d (d = 1 from (0,1), 2 from the
+    // box) against idle 0.1.
+    let redraw = |d: f64| e(-d) / (e(-d) + 0.1);
+    let state = |robot: [u16; 2], human: [u16; 2], status: Status, g: Intention| {
+        let x = tandem_model::Observed::new(
+            d.cell_index(robot[0], robot[1]),
+            d.cell_index(human[0], human[1]),
+            &[status],
+        );
+        sp.state(sp.index_of(x).unwrap(), g).unwrap()
+    };
+    let o0 = Intention::Object(0);
+    let mut expected = vec![
+        (
+            state([1, 0], [0, 1], Status::Floor, o0),
+            stay * (0.95 + 0.05 * redraw(1.0)),
+        ),
+        (
+            state([1, 0], [0, 1], Status::Floor, Intention::None),
+            stay * 0.05 * (1.0 - redraw(1.0)),
+        ),
+        (
+            state([1, 0], [0, 0], Status::Floor, o0),
+            north * (0.95 + 0.05 * redraw(2.0)),
+        ),
+        (
+            state([1, 0], [0, 0], Status::Floor, Intention::None),
+            north * 0.05 * (1.0 - redraw(2.0)),
+        ),
+        (state([1, 0], [1, 1], Status::Human, o0), east),
+    ];
+    expected.sort_by_key(|e| e.0);
+    let s0 = state([1, 0], [0, 1], Status::Floor, o0);
+    let (next, p) = m.successors(s0, Action::Wait.index());
+    assert_eq!(next.len(), 5);
+    for (i, &(s, pe)) in expected.iter().enumerate() {
+        assert_eq!(next[i] as usize, s);
+        assert!((p[i] - pe).abs() < 1e-15, "to state {s}: {} vs {pe}", p[i]);
+    }
+    // No event when the robot waits: the human never moves into it here.
+    assert_eq!(m.reward(s0, Action::Wait.index()), 0.0);
+}

@@ -70,6 +70,7 @@ pub fn value_at_initial(model: &Momdp, value: impl Fn(&Belief) -> Option<f64>) -
 /// Sets of alpha vectors, one set per observed part x, each vector over the hidden values of
 /// x and labelled with an action. The value at (x, b) is `max_α α·b`.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "RawAlphaVectors")]
 pub struct AlphaVectors {
     num_actions: usize,
     hidden_len: Vec<u32>,
@@ -79,6 +80,63 @@ pub struct AlphaVectors {
     value_offset: Vec<usize>,
     actions: Vec<u32>,
     values: Vec<f64>,
+}
+
+/// [`AlphaVectors`] as stored, checked before use so that a crafted or damaged file can
+/// never make a lookup go out of bounds.
+#[derive(serde::Deserialize)]
+struct RawAlphaVectors {
+    num_actions: usize,
+    hidden_len: Vec<u32>,
+    first_vector: Vec<u32>,
+    value_offset: Vec<usize>,
+    actions: Vec<u32>,
+    values: Vec<f64>,
+}
+
+impl TryFrom<RawAlphaVectors> for AlphaVectors {
+    type Error = String;
+
+    fn try_from(raw: RawAlphaVectors) -> Result<Self, String> {
+        let n_x = raw.hidden_len.len();
+        if raw.first_vector.len() != n_x + 1 || raw.value_offset.len() != n_x {
+            return Err("alpha vectors: offsets do not match the observed parts".into());
+        }
+        if raw.first_vector[0] != 0 || raw.first_vector.windows(2).any(|w| w[0] > w[1]) {
+            return Err("alpha vectors: vector offsets must rise from 0".into());
+        }
+        if raw.first_vector[n_x] as usize != raw.actions.len() {
+            return Err("alpha vectors: the vector count does not match the actions".into());
+        }
+        let mut at = 0usize;
+        for x in 0..n_x {
+            if raw.value_offset[x] != at {
+                return Err(format!("alpha vectors: bad value offset at observed part {x}"));
+            }
+            let count = (raw.first_vector[x + 1] - raw.first_vector[x]) as usize;
+            at = count
+                .checked_mul(raw.hidden_len[x] as usize)
+                .and_then(|n| n.checked_add(at))
+                .ok_or("alpha vectors: sizes overflow")?;
+        }
+        if at != raw.values.len() {
+            return Err("alpha vectors: the values do not match the vectors".into());
+        }
+        if raw.actions.iter().any(|&a| a as usize >= raw.num_actions) {
+            return Err("alpha vectors: an action is out of range".into());
+        }
+        if raw.values.iter().any(|v| !v.is_finite()) {
+            return Err("alpha vectors: a value is not finite".into());
+        }
+        Ok(AlphaVectors {
+            num_actions: raw.num_actions,
+            hidden_len: raw.hidden_len,
+            first_vector: raw.first_vector,
+            value_offset: raw.value_offset,
+            actions: raw.actions,
+            values: raw.values,
+        })
+    }
 }
 
 impl AlphaVectors {

@@ -93,3 +93,29 @@ fn a_mixed_observability_update_keeps_only_states_of_the_seen_x() {
         vec![(0, 0.25), (1, 0.75)]
     );
 }
+
+#[test]
+fn alpha_vectors_deserialise_only_when_consistent() {
+    use tandem_pomdp::{AlphaVectorPolicy, AlphaVectors};
+    let m = parse_pomdp(TIGER).unwrap();
+    let v = AlphaVectors::from_fn(&m, |_, push| {
+        push(0, &[1.0, 2.0]);
+        push(2, &[3.0, -1.0]);
+    });
+    let json = serde_json::to_string(&AlphaVectorPolicy::new(v.clone())).unwrap();
+    let back: AlphaVectorPolicy = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.vectors, v);
+    // One value too few, an action out of range, an offset past the end: each refused.
+    for (from, to) in [
+        (",-1.0]", "]"),
+        ("\"actions\":[0,2]", "\"actions\":[0,9]"),
+        ("\"value_offset\":[0]", "\"value_offset\":[7]"),
+    ] {
+        let bad = json.replace(from, to);
+        assert_ne!(bad, json, "{from}");
+        let e = serde_json::from_str::<AlphaVectorPolicy>(&bad)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("alpha vectors"), "{e}");
+    }
+}

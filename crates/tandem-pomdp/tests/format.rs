@@ -335,3 +335,14 @@ fn columns_count_characters_and_comments_are_skipped() {
         "line 7, column 17: 2 is not a probability (outside [0, 1])"
     );
 }
+
+#[test]
+fn a_single_observation_needs_no_observation_lines() {
+    let src = "discount: 0.9 values: reward states: 2 actions: 1 observations: 1
+        T: * identity R: * : 1 : * : * 1";
+    let m = parse_pomdp(src).unwrap();
+    assert_eq!(m.observations_after(0, 0), (&[0u32][..], &[1.0][..]));
+    // Given, a single observation's row must still be [1].
+    let e = parse_pomdp(&format!("{src} O: * : 0 : 0 0.5")).unwrap_err().to_string();
+    assert!(e.contains("sums to 0.5"), "{e}");
+}

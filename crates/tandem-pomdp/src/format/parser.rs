@@ -279,6 +279,8 @@ struct Tables {
     start: Vec<f64>,
     trans: RowEntries,
     obs: RowEntries,
+    /// Whether any `O:` statement was given.
+    any_observation: bool,
     /// Reward rules by (a, s) pattern, then (s', o) pattern (`WILD` for `*`):
     /// (statement number, value).
     rewards: RewardRules,
@@ -360,6 +362,7 @@ impl<'a> Parser<'a> {
             start: vec![1.0 / n_s as f64; n_s],
             trans: RowEntries::new(n_s * n_a),
             obs: RowEntries::new(n_s * n_a),
+            any_observation: false,
             rewards: FastMap::default(),
             reward_detail: FastMap::default(),
             reward_seq: 0,
@@ -976,6 +979,7 @@ impl<'a> Parser<'a> {
         self.expect_colon()?;
         let (n_s, n_a, n_z) = (t.n_s, t.n_a, t.n_z);
         t.obs.next_statement();
+        t.any_observation = true;
         let a = self.member(Which::Action)?;
         let (tok, pos) = self.lex.peek();
         if tok == Tok::Colon {
@@ -1161,9 +1165,11 @@ impl<'a> Parser<'a> {
         let Tables {
             n_s,
             n_a,
+            n_z,
             start,
             trans,
             obs,
+            any_observation,
             rewards,
             reward_detail,
             ..
@@ -1182,7 +1188,13 @@ impl<'a> Parser<'a> {
             observed: Names::Count(1),
             observed_start: vec![0, n_s],
             transitions: trans.into_rows(),
-            observation_rows: obs.into_rows(),
+            // With a single observation and no `O:` line, the observation is certain: the
+            // rows can only be [1], so they need not be spelled out.
+            observation_rows: if n_z == 1 && !any_observation {
+                crate::model::SparseRows::new()
+            } else {
+                obs.into_rows()
+            },
             rewards: vec![0.0; n_s * n_a],
             initial,
         })?;
