@@ -242,6 +242,12 @@ fn fuzz(seconds: u64) -> ExitCode {
         total += execs;
         if out.status.success() {
             eprintln!("xtask: {target}: {execs} executions, no crash");
+        } else if log.contains("failed to build fuzz script") {
+            eprintln!("xtask: {target}: the fuzz target does not build:");
+            for line in log.lines().filter(|l| l.contains("error")).take(10) {
+                eprintln!("  {line}");
+            }
+            failed.push(target);
         } else {
             let tail: Vec<&str> = log.lines().rev().take(30).collect();
             eprintln!(
