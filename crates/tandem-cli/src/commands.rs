@@ -166,8 +166,34 @@ fn report_json(report: &Report) -> Value {
     })
 }
 
+/// Values above this would lose all precision (and sums of them overflow).
+const MAX_VALUE: f64 = 1e300;
+
+/// Refuses a model whose discounted values could overflow.
+fn check_values(model: &Model) -> Result<()> {
+    let m = model.momdp();
+    let bound = m.value_bound();
+    if m.discount() < 1.0 && bound > MAX_VALUE {
+        let (lo, hi) = m.reward_range();
+        let size = if bound.is_finite() {
+            format!("up to {bound:e}")
+        } else {
+            "beyond the range of floating point".to_string()
+        };
+        anyhow::bail!(
+            "{}: rewards as large as {:e} with discount {} give values {size}, too large to \
+             compute with (scale the rewards down)",
+            model.label(),
+            lo.abs().max(hi.abs()),
+            m.discount(),
+        );
+    }
+    Ok(())
+}
+
 fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     let model = model(&args.model)?;
+    check_values(&model)?;
     let config = SolveConfig::new(
         args.solver,
         args.resolution,
@@ -401,6 +427,7 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
 
 fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     let model = model(&args.model)?;
+    check_values(&model)?;
     let horizon = horizon(args.horizon, &model)?;
     let humans: Vec<Option<HumanKind>> = if model.domain().is_some() {
         HumanKind::ALL.iter().copied().map(Some).collect()

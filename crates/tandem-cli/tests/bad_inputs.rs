@@ -281,6 +281,13 @@ fn every_bad_input_gets_its_exit_code_and_a_clear_message() {
             "needs a discount below 1",
         ),
         case(
+            "rewards too large to compute with",
+            file("big.pomdp", TIGER.replace("-100", "-1e307")),
+            &["solve", "big.pomdp", "--solver", "qmdp", "-o", "big.policy"],
+            1,
+            "too large to compute with",
+        ),
+        case(
             "missing file",
             vec![],
             &["info", "missing.pomdp"],
@@ -608,7 +615,7 @@ fn every_bad_input_gets_its_exit_code_and_a_clear_message() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
         assert!(!name.contains(".tmp-"), "left behind: {name}");
         assert!(
-            !["und.policy", "x.policy"].contains(&name.as_str()),
+            !["und.policy", "x.policy", "big.policy"].contains(&name.as_str()),
             "a failed solve wrote {name}"
         );
     }

@@ -516,6 +516,18 @@ impl Momdp {
             })
     }
 
+    /// A bound on every discounted value: max |R(s, a)| / (1 - γ), infinite for γ = 1 or
+    /// when the sum overflows. Solvers check it before iterating, so that enormous rewards
+    /// give a clear refusal rather than infinities in the results.
+    pub fn value_bound(&self) -> f64 {
+        let (lo, hi) = self.reward_range();
+        let r = lo.abs().max(hi.abs());
+        if self.discount >= 1.0 {
+            return f64::INFINITY;
+        }
+        r / (1.0 - self.discount)
+    }
+
     /// Replaces the names of the states (the count must not change).
     pub fn set_state_names(&mut self, names: Vec<String>) -> Result<(), ModelError> {
         if names.len() != self.num_states() {
