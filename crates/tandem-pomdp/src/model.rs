@@ -250,7 +250,7 @@ impl Momdp {
             actions: &actions,
             observations: &observations,
         };
-        check_rows(&mut transitions, n_s * n_a, n_s, n_a, |row, col| {
+        check_rows(&mut transitions, n_s * n_a, n_s, |row, col| {
             Place::Transition {
                 state: model_names.states.name(row / n_a),
                 action: model_names.actions.name(row % n_a),
@@ -259,7 +259,7 @@ impl Momdp {
         })?;
         // With a single observation every row must be [1]; a file may still spell it out.
         if n_z > 1 || observation_rows.rows() > 0 {
-            check_rows(&mut observation_rows, n_s * n_a, n_z, n_a, |row, col| {
+            check_rows(&mut observation_rows, n_s * n_a, n_z, |row, col| {
                 Place::Observation {
                     next: model_names.states.name(row / n_a),
                     action: model_names.actions.name(row % n_a),
@@ -663,7 +663,6 @@ fn check_rows(
     rows: &mut SparseRows,
     n_rows: usize,
     n_cols: usize,
-    _n_a: usize,
     place: impl Fn(usize, Option<usize>) -> Place,
 ) -> Result<(), ModelError> {
     if rows.rows() != n_rows
