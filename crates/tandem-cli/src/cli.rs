@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use tandem_humans::HumanKind;
 
 use crate::load::parse_bytes;
-use crate::solve::SolverName;
+use crate::solve::{SolverName, TargetGap};
 
 /// A robot that shares a mission with a human, but not a plan: model it as a POMDP over the
 /// human's intention, solve it, and simulate it against scripted humans.
@@ -79,13 +79,14 @@ pub struct SolveArgs {
     /// The model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The solver: qmdp, mmdp (scenarios only) or belief-mdp.
-    #[arg(long, value_name = "NAME")]
-    pub solver: SolverName,
+    /// The solver and its own settings.
+    #[command(flatten)]
+    pub solver: SolverArgs,
     /// The belief-MDP's grid resolution m (vertices have every b(y) in {0, 1/m, ..., 1}).
     #[arg(long, value_name = "M")]
     pub resolution: Option<u32>,
-    /// Stop when the residual (largest change of a value in a sweep) is at most this.
+    /// Stop when the residual is at most this: the largest change of a value in a sweep (for
+    /// pbvi and perseus, at a belief point; for exact, anywhere on the belief simplex).
     #[arg(
         long,
         value_name = "E",
@@ -111,6 +112,58 @@ pub struct SolveArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The solver flags of `tandem solve`: which solver, and the settings of the point-based,
+/// search and online solvers (each refused with a solver it does not apply to).
+#[derive(Clone, Copy, Debug, Args)]
+pub struct SolverArgs {
+    /// The solver: qmdp, mmdp (scenarios only), belief-mdp, fib, blind, pbvi, perseus,
+    /// sarsop, exact (tiny models only) or pomcp (plans online when simulated).
+    #[arg(long, value_name = "NAME")]
+    pub solver: SolverName,
+    /// The seed of pbvi's and perseus's exploration and of pomcp's estimate at b0
+    /// [default: 0].
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Belief points: pbvi grows its set to at most N, perseus collects N [default: 1000].
+    #[arg(long, value_name = "N")]
+    pub points: Option<usize>,
+    /// sarsop: stop once the bound gap at b0 is at most G, or G% of the lower bound with a
+    /// `%` (as in 1e-3 or 1%) [default: 1e-3].
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
+    pub target_gap: Option<TargetGap>,
+    /// pomcp: simulations per decision [default: 1000].
+    #[arg(long, value_name = "N")]
+    pub simulations: Option<u32>,
+    /// pomcp: states drawn from the belief at each decision [default: the simulations].
+    #[arg(long, value_name = "N")]
+    pub particles: Option<u32>,
+    /// pomcp: the most steps a simulation takes [default: until γ^t < 0.01, at most 1000].
+    #[arg(long, value_name = "D")]
+    pub depth: Option<u32>,
+    /// pomcp: the most steps of a random rollout from a new node [default: the depth].
+    #[arg(long, value_name = "D")]
+    pub rollout_depth: Option<u32>,
+    /// pomcp: the UCB1 exploration constant [default: max R - min R of the model].
+    #[arg(long, value_name = "C", allow_negative_numbers = true)]
+    pub exploration: Option<f64>,
+}
+
+impl From<SolverName> for SolverArgs {
+    fn from(solver: SolverName) -> Self {
+        SolverArgs {
+            solver,
+            seed: None,
+            points: None,
+            target_gap: None,
+            simulations: None,
+            particles: None,
+            depth: None,
+            rollout_depth: None,
+            exploration: None,
+        }
+    }
 }
 
 /// `tandem simulate`.

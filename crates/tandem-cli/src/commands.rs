@@ -232,6 +232,12 @@ fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode
             ("time", format!("{:.3} s", report.elapsed_seconds)),
             ("V(b0)", format!("{:.6}", report.value_b0)),
         ];
+        if let Some(lo) = report.lower_b0 {
+            rows.push(("lower bound at b0", format!("{lo:.6}")));
+        }
+        if let Some(hi) = report.upper_b0 {
+            rows.push(("upper bound at b0", format!("{hi:.6}")));
+        }
         if let Some(n) = report.grid_vertices {
             rows.push(("grid vertices", n.to_string()));
         }

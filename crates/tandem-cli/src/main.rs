@@ -49,8 +49,16 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             let usage = e.downcast_ref::<UsageError>().is_some();
+            let interrupted = matches!(
+                e.downcast_ref::<tandem_solvers::SolverError>(),
+                Some(tandem_solvers::SolverError::Interrupted { .. })
+            );
             eprintln!("error: {}", chain(&e));
-            ExitCode::from(if usage { 2 } else { 1 })
+            ExitCode::from(match (usage, interrupted) {
+                (true, _) => 2,
+                (_, true) => 130,
+                _ => 1,
+            })
         }
     }
 }

@@ -11,10 +11,13 @@ use anyhow::{Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use tandem_solvers::policy_file::{AlphaVectorTable, PolicyFile, PolicyPayload};
 use tandem_solvers::{
-    BeliefMdpConfig, Progress, Report, Sweep, Termination, solve_belief_mdp, solve_mmdp, solve_qmdp,
+    BeliefMdpConfig, ExactConfig, GapMeasure, PbviConfig, PerseusConfig, PomcpConfig, Progress,
+    Report, SarsopConfig, Solved, Sweep, Termination, solve_belief_mdp, solve_blind, solve_exact,
+    solve_fib, solve_mmdp, solve_pbvi, solve_perseus, solve_pomcp, solve_qmdp, solve_sarsop,
 };
 
 use crate::UsageError;
+use crate::cli::SolverArgs;
 use crate::load::Model;
 
 /// The solvers the command line knows, by name.
@@ -26,11 +29,39 @@ pub enum SolverName {
     Mmdp,
     /// The Freudenthal belief-grid MDP.
     BeliefMdp,
+    /// The fast informed bound.
+    Fib,
+    /// The best blind policy.
+    Blind,
+    /// Point-based value iteration.
+    Pbvi,
+    /// Perseus.
+    Perseus,
+    /// Heuristic search with bounds (HSVI2 / SARSOP style).
+    Sarsop,
+    /// Exact value iteration with incremental pruning (tiny models).
+    Exact,
+    /// POMCP, the online planner.
+    Pomcp,
 }
 
 impl SolverName {
-    /// Every solver, in order.
+    /// The paper's solvers, in order: those `tandem run` compares.
     pub const ALL: [SolverName; 3] = [SolverName::Qmdp, SolverName::Mmdp, SolverName::BeliefMdp];
+
+    /// Every solver, in order.
+    pub const EVERY: [SolverName; 10] = [
+        SolverName::Qmdp,
+        SolverName::Mmdp,
+        SolverName::BeliefMdp,
+        SolverName::Fib,
+        SolverName::Blind,
+        SolverName::Pbvi,
+        SolverName::Perseus,
+        SolverName::Sarsop,
+        SolverName::Exact,
+        SolverName::Pomcp,
+    ];
 
     /// The command-line name.
     pub fn name(self) -> &'static str {
@@ -38,6 +69,13 @@ impl SolverName {
             SolverName::Qmdp => "qmdp",
             SolverName::Mmdp => "mmdp",
             SolverName::BeliefMdp => "belief-mdp",
+            SolverName::Fib => "fib",
+            SolverName::Blind => "blind",
+            SolverName::Pbvi => "pbvi",
+            SolverName::Perseus => "perseus",
+            SolverName::Sarsop => "sarsop",
+            SolverName::Exact => "exact",
+            SolverName::Pomcp => "pomcp",
         }
     }
 }
@@ -61,10 +99,10 @@ impl FromStr for SolverName {
     type Err = UnknownSolver;
 
     fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        if let Some(k) = SolverName::ALL.into_iter().find(|k| k.name() == s) {
+        if let Some(k) = SolverName::EVERY.into_iter().find(|k| k.name() == s) {
             return Ok(k);
         }
-        let names: Vec<&str> = SolverName::ALL.iter().map(|k| k.name()).collect();
+        let names: Vec<&str> = SolverName::EVERY.iter().map(|k| k.name()).collect();
         Err(UnknownSolver {
             name: s.to_string(),
             hint: tandem_humans::nearest(s, &names)
@@ -75,6 +113,55 @@ impl FromStr for SolverName {
     }
 }
 
+/// The gap at b0 at which the heuristic search stops: absolute, or relative to the lower
+/// bound (written with a `%`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TargetGap {
+    /// `upper - lower` at most this.
+    Absolute(f64),
+    /// `(upper - lower) / |lower|` at most this fraction.
+    Relative(f64),
+}
+
+/// A target gap that is not a non-negative number (with an optional `%`).
+#[derive(Clone, Debug, thiserror::Error)]
+#[error("`{0}` is not a gap: give a number at least 0, like 1e-3, or a percentage, like 1%")]
+pub struct BadGap(String);
+
+impl FromStr for TargetGap {
+    type Err = BadGap;
+
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        let t = s.trim();
+        let (number, relative) = match t.strip_suffix('%') {
+            Some(n) => (n.trim(), true),
+            None => (t, false),
+        };
+        let v: f64 = number.parse().map_err(|_| BadGap(s.to_string()))?;
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(BadGap(s.to_string()));
+        }
+        Ok(if relative {
+            TargetGap::Relative(v / 100.0)
+        } else {
+            TargetGap::Absolute(v)
+        })
+    }
+}
+
+/// The settings of the solvers beyond the paper's, validated.
+#[derive(Clone, Copy, Debug)]
+pub struct SolverOptions {
+    seed: u64,
+    points: usize,
+    simulations: u32,
+    particles: Option<u32>,
+    depth: Option<u32>,
+    rollout_depth: Option<u32>,
+    exploration: Option<f64>,
+    gap: GapMeasure,
+}
+
 /// How to run a solver.
 pub struct SolveConfig {
     /// Which solver.
@@ -83,17 +170,37 @@ pub struct SolveConfig {
     pub resolution: u32,
     /// The sweep order.
     pub sweep: Sweep,
-    /// When to stop.
+    /// When to stop (for sarsop, its residual target is the target gap).
     pub termination: Termination,
     /// The memory limit of the belief grid.
     pub max_bytes: u64,
+    /// The other solvers' settings.
+    pub options: SolverOptions,
+}
+
+/// Refuses a flag given to a solver it does not apply to.
+fn only_for<T>(
+    flag: &str,
+    value: Option<T>,
+    solver: SolverName,
+    applies: &[SolverName],
+) -> Result<Option<T>> {
+    if value.is_some() && !applies.contains(&solver) {
+        let names: Vec<&str> = applies.iter().map(|s| s.name()).collect();
+        return Err(UsageError(format!(
+            "{flag} applies to {} only, not to {solver}",
+            names.join(" and ")
+        ))
+        .into());
+    }
+    Ok(value)
 }
 
 impl SolveConfig {
     /// Validates the solver flags.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
-        solver: SolverName,
+        solver: impl Into<SolverArgs>,
         resolution: Option<u32>,
         epsilon: f64,
         time_limit: Option<f64>,
@@ -102,6 +209,8 @@ impl SolveConfig {
         max_bytes: u64,
         interrupt: Arc<AtomicBool>,
     ) -> Result<SolveConfig> {
+        let args: SolverArgs = solver.into();
+        let solver = args.solver;
         let sweep = match sweep {
             "gauss-seidel" => Sweep::GaussSeidel,
             "jacobi" => Sweep::Jacobi,
@@ -122,7 +231,40 @@ impl SolveConfig {
         if resolution == 0 {
             return Err(UsageError("--resolution must be at least 1".into()).into());
         }
-        let mut termination = Termination::new(epsilon)
+        use SolverName::{Pbvi, Perseus, Pomcp, Sarsop};
+        let seed = only_for("--seed", args.seed, solver, &[Pbvi, Perseus, Pomcp])?;
+        let points = only_for("--points", args.points, solver, &[Pbvi, Perseus])?;
+        let target_gap = only_for("--target-gap", args.target_gap, solver, &[Sarsop])?;
+        let simulations = only_for("--simulations", args.simulations, solver, &[Pomcp])?;
+        let particles = only_for("--particles", args.particles, solver, &[Pomcp])?;
+        let depth = only_for("--depth", args.depth, solver, &[Pomcp])?;
+        let rollout_depth = only_for("--rollout-depth", args.rollout_depth, solver, &[Pomcp])?;
+        let exploration = only_for("--exploration", args.exploration, solver, &[Pomcp])?;
+        for (flag, value) in [
+            ("--points", points.map(|p| p as u64)),
+            ("--simulations", simulations.map(u64::from)),
+            ("--particles", particles.map(u64::from)),
+            ("--depth", depth.map(u64::from)),
+        ] {
+            if value == Some(0) {
+                return Err(UsageError(format!("{flag} must be at least 1")).into());
+            }
+        }
+        if let Some(c) = exploration
+            && !(c.is_finite() && c >= 0.0)
+        {
+            return Err(UsageError(format!(
+                "--exploration {c}: the exploration constant must be a finite number at least 0"
+            ))
+            .into());
+        }
+        let (target, gap) = match (solver, target_gap) {
+            (SolverName::Sarsop, None) => (1e-3, GapMeasure::Absolute),
+            (_, Some(TargetGap::Absolute(g))) => (g, GapMeasure::Absolute),
+            (_, Some(TargetGap::Relative(g))) => (g, GapMeasure::Relative),
+            (_, None) => (epsilon, GapMeasure::Absolute),
+        };
+        let mut termination = Termination::new(target)
             .map_err(|e| UsageError(format!("--epsilon {epsilon}: {e}")))?
             .interrupt(interrupt);
         if let Some(s) = time_limit {
@@ -143,6 +285,16 @@ impl SolveConfig {
             sweep,
             termination,
             max_bytes,
+            options: SolverOptions {
+                seed: seed.unwrap_or(0),
+                points: points.unwrap_or(1000),
+                simulations: simulations.unwrap_or(1000),
+                particles,
+                depth,
+                rollout_depth,
+                exploration,
+                gap,
+            },
         })
     }
 }
@@ -160,13 +312,28 @@ pub fn spinner(prefix: &str) -> ProgressBar {
 
 fn observer(bar: &ProgressBar) -> impl FnMut(&Progress) + '_ {
     move |p: &Progress| {
+        let bounds = match (p.lower_b0, p.upper_b0) {
+            (Some(lo), Some(up)) => format!("  bounds [{lo:.6}, {up:.6}]"),
+            (Some(lo), None) => format!("  lower {lo:.6}"),
+            _ => String::new(),
+        };
         bar.set_message(format!(
-            "iteration {}  residual {:.3e}  {:.1} s",
+            "iteration {}  residual {:.3e}{bounds}  {:.1} s",
             p.iteration,
             p.residual,
             p.elapsed.as_secs_f64()
         ))
     }
+}
+
+/// The report and the file of an alpha-vector solution.
+fn alpha_file(
+    solved: Solved<tandem_pomdp::AlphaVectorPolicy>,
+    momdp: &tandem_pomdp::Momdp,
+) -> (Report, PolicyFile) {
+    let payload = PolicyPayload::AlphaVectors(AlphaVectorTable::from_policy(&solved.policy));
+    let file = PolicyFile::new(&solved.report, momdp, payload);
+    (solved.report, file)
 }
 
 /// Runs the solver and returns its report and the policy file to save.
@@ -177,14 +344,12 @@ pub fn solve(
 ) -> Result<(Report, PolicyFile)> {
     let momdp = model.momdp();
     let t = &config.termination;
+    let o = &config.options;
     match config.solver {
-        SolverName::Qmdp => {
-            let solved = solve_qmdp(momdp, config.sweep, t, observer(bar))?;
-            let payload =
-                PolicyPayload::AlphaVectors(AlphaVectorTable::from_policy(&solved.policy));
-            let file = PolicyFile::new(&solved.report, momdp, payload);
-            Ok((solved.report, file))
-        }
+        SolverName::Qmdp => Ok(alpha_file(
+            solve_qmdp(momdp, config.sweep, t, observer(bar))?,
+            momdp,
+        )),
         SolverName::Mmdp => {
             let Some(domain) = model.domain() else {
                 bail!(UsageError(format!(
@@ -204,6 +369,53 @@ pub fn solve(
             bm.max_bytes = config.max_bytes;
             let solved = solve_belief_mdp(momdp, &bm, t, observer(bar))?;
             let payload = PolicyPayload::BeliefGrid(solved.policy.to_values());
+            let file = PolicyFile::new(&solved.report, momdp, payload);
+            Ok((solved.report, file))
+        }
+        SolverName::Fib => Ok(alpha_file(
+            solve_fib(momdp, config.sweep, t, observer(bar))?,
+            momdp,
+        )),
+        SolverName::Blind => Ok(alpha_file(
+            solve_blind(momdp, config.sweep, t, observer(bar))?,
+            momdp,
+        )),
+        SolverName::Pbvi => Ok(alpha_file(
+            solve_pbvi(momdp, PbviConfig::new(o.points, o.seed), t, observer(bar))?,
+            momdp,
+        )),
+        SolverName::Perseus => Ok(alpha_file(
+            solve_perseus(
+                momdp,
+                PerseusConfig::new(o.points, o.seed),
+                t,
+                observer(bar),
+            )?,
+            momdp,
+        )),
+        SolverName::Sarsop => Ok(alpha_file(
+            solve_sarsop(momdp, SarsopConfig::sarsop(o.gap), t, observer(bar))?,
+            momdp,
+        )),
+        SolverName::Exact => Ok(alpha_file(
+            solve_exact(momdp, ExactConfig::new(), t, observer(bar))?,
+            momdp,
+        )),
+        SolverName::Pomcp => {
+            let mut pc = PomcpConfig::for_model(momdp, o.simulations);
+            pc.particles = o.particles.unwrap_or(o.simulations);
+            if let Some(d) = o.depth {
+                pc.max_depth = d;
+                pc.rollout_depth = d;
+            }
+            if let Some(d) = o.rollout_depth {
+                pc.rollout_depth = d;
+            }
+            if let Some(c) = o.exploration {
+                pc.exploration = c;
+            }
+            let solved = solve_pomcp(momdp, pc, o.seed, t, observer(bar))?;
+            let payload = PolicyPayload::from(&solved.policy);
             let file = PolicyFile::new(&solved.report, momdp, payload);
             Ok((solved.report, file))
         }

@@ -325,7 +325,7 @@ fn the_two_by_twos_successors_written_out_by_hand() {
         sp.state(sp.index_of(x).unwrap(), g).unwrap()
     };
     let o0 = Intention::Object(0);
-    let mut expected = vec![
+    let mut expected = [
         (
             state([1, 0], [0, 1], Status::Floor, o0),
             stay * (0.95 + 0.05 * redraw(1.0)),

@@ -111,7 +111,9 @@ impl TryFrom<RawAlphaVectors> for AlphaVectors {
         let mut at = 0usize;
         for x in 0..n_x {
             if raw.value_offset[x] != at {
-                return Err(format!("alpha vectors: bad value offset at observed part {x}"));
+                return Err(format!(
+                    "alpha vectors: bad value offset at observed part {x}"
+                ));
             }
             let count = (raw.first_vector[x + 1] - raw.first_vector[x]) as usize;
             at = count

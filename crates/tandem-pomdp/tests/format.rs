@@ -343,6 +343,8 @@ fn a_single_observation_needs_no_observation_lines() {
     let m = parse_pomdp(src).unwrap();
     assert_eq!(m.observations_after(0, 0), (&[0u32][..], &[1.0][..]));
     // Given, a single observation's row must still be [1].
-    let e = parse_pomdp(&format!("{src} O: * : 0 : 0 0.5")).unwrap_err().to_string();
+    let e = parse_pomdp(&format!("{src} O: * : 0 : 0 0.5"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("sums to 0.5"), "{e}");
 }

@@ -99,6 +99,9 @@ pub struct TraceStep {
     pub robot_action: String,
     /// The human's action (domain worlds).
     pub human_action: Option<String>,
+    /// The observation z the robot received after the step (always 0 in the domain, where
+    /// x' is the evidence).
+    pub observation: usize,
     /// The events of the step.
     pub events: Vec<&'static str>,
     /// Its reward.
@@ -172,6 +175,7 @@ pub fn run_episode<W: World + ?Sized>(
                 belief: b,
                 robot_action: world.action_name(action),
                 human_action: out.human_action.map(|a| a.name().to_string()),
+                observation: out.observation,
                 events: event_names(out.events),
                 reward: out.reward,
             });

@@ -88,6 +88,16 @@ impl BeliefMdp {
     /// Builds the grid MDP of `model`. Refuses an undiscounted model, a resolution of 0, and
     /// a grid over the configured limits (with its size and the limit).
     pub fn new(model: Arc<Momdp>, config: &BeliefMdpConfig) -> Result<Self, SolverError> {
+        Self::new_interruptible(model, config, None)
+    }
+
+    /// Like [`BeliefMdp::new`], but building stops (with [`SolverError::Interrupted`]) soon
+    /// after `interrupt` is set: a large grid takes seconds to build.
+    pub fn new_interruptible(
+        model: Arc<Momdp>,
+        config: &BeliefMdpConfig,
+        interrupt: Option<&AtomicBool>,
+    ) -> Result<Self, SolverError> {
         check_discounted("belief-mdp", model.discount())?;
         let grid = FreudenthalGrid::new(&model, config.resolution, config.max_vertices)?;
         let vertices = grid.len() as u64;
@@ -103,7 +113,7 @@ impl BeliefMdp {
                 limit: config.max_bytes,
             });
         }
-        let mdp = build(&model, &grid, config)?;
+        let mdp = build(&model, &grid, config, interrupt)?;
         Ok(BeliefMdp {
             table: ValueTable::new(grid.len(), config.sweep),
             model,
@@ -176,9 +186,9 @@ impl Solver for BeliefMdp {
 }
 
 /// Builds the grid MDP of `model` and solves it by value iteration. The clock of the report
-/// and of the time limit starts before the grid is built; building is not interrupted (its
-/// size is bounded by the configured limits), and the flag and the time limit are checked
-/// between sweeps.
+/// and of the time limit starts before the grid is built; the interrupt flag is checked
+/// while building (an interrupt then is [`SolverError::Interrupted`]: there is no policy
+/// yet) and, like the time limit, between sweeps.
 pub fn solve_belief_mdp(
     model: &Arc<Momdp>,
     config: &BeliefMdpConfig,
@@ -186,7 +196,11 @@ pub fn solve_belief_mdp(
     observer: impl FnMut(&Progress),
 ) -> Result<Solved<BeliefGridPolicy>, SolverError> {
     let started = Instant::now();
-    let solver = BeliefMdp::new(Arc::clone(model), config)?;
+    let solver = BeliefMdp::new_interruptible(
+        Arc::clone(model),
+        config,
+        termination.interrupt_flag().map(|f| f.as_ref()),
+    )?;
     Ok(run_since(started, solver, termination, observer))
 }
 
@@ -207,6 +221,7 @@ fn build(
     model: &Momdp,
     grid: &FreudenthalGrid,
     config: &BeliefMdpConfig,
+    interrupt: Option<&AtomicBool>,
 ) -> Result<FiniteMdp, SolverError> {
     let vertices = grid.len();
     let tasks: Vec<std::ops::Range<usize>> = (0..vertices)
@@ -218,8 +233,18 @@ fn build(
     let limit = config.max_bytes;
     let pieces: Vec<Option<Piece>> = tasks
         .into_par_iter()
-        .map(|range| build_piece(model, grid, range, &built, &over, limit))
+        .map(|range| {
+            if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                return None;
+            }
+            build_piece(model, grid, range, &built, &over, limit)
+        })
         .collect();
+    if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+        return Err(SolverError::Interrupted {
+            during: "building the belief grid",
+        });
+    }
     if over.load(Ordering::Relaxed) || pieces.iter().any(Option::is_none) {
         return Err(SolverError::GridTooManyBytes {
             resolution: grid.resolution(),

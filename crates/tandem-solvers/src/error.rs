@@ -57,6 +57,21 @@ pub enum SolverError {
         /// What does not fit.
         reason: String,
     },
+    /// The model is larger than the solver accepts (exact value iteration is for tiny models).
+    #[error(
+        "{solver} refuses this model: it has {size} {what}, more than the {limit} it accepts \
+         ({solver} is exact and only practical on tiny models; use sarsop or pbvi instead)"
+    )]
+    ModelTooLarge {
+        /// The solver that refused.
+        solver: &'static str,
+        /// What is too large (`"states"`, ...).
+        what: &'static str,
+        /// How many the model has.
+        size: usize,
+        /// The most the solver accepts.
+        limit: usize,
+    },
     /// A solver parameter is out of its range.
     #[error("invalid {name}: {reason}")]
     InvalidParameter {
@@ -64,6 +79,12 @@ pub enum SolverError {
         name: &'static str,
         /// Why it was refused.
         reason: String,
+    },
+    /// The interrupt flag was set before the solver had any policy to return.
+    #[error("interrupted while {during}, before there was any policy to keep")]
+    Interrupted {
+        /// What the solver was doing.
+        during: &'static str,
     },
 }
 

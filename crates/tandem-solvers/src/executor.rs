@@ -32,6 +32,13 @@ pub trait Solver {
 
     /// The policy from the current state, with the solver's values at b0.
     fn finish(self) -> Solution<Self::Output>;
+
+    /// The lower and upper bounds at b0 the solver holds now, for solvers that keep bounds
+    /// (an infinite upper bound when it keeps only a lower one); the observer sees them after
+    /// every iteration.
+    fn bounds_b0(&self) -> Option<(f64, f64)> {
+        None
+    }
 }
 
 /// What a solver hands back when the loop stops.
@@ -94,6 +101,31 @@ pub enum SolverParameters {
         /// The grid resolution m.
         resolution: u32,
     },
+    /// The fast informed bound.
+    Fib {
+        /// The sweep kind.
+        sweep: Sweep,
+    },
+    /// The best blind policy.
+    Blind {
+        /// The sweep kind.
+        sweep: Sweep,
+    },
+    /// Point-based value iteration.
+    Pbvi(crate::point_based::PbviConfig),
+    /// Perseus.
+    Perseus(crate::point_based::PerseusConfig),
+    /// Heuristic search with bounds (SARSOP style).
+    Sarsop(crate::search::SarsopConfig),
+    /// Exact value iteration with incremental pruning.
+    Exact(crate::exact::ExactConfig),
+    /// POMCP, the online planner (no offline work).
+    Pomcp {
+        /// The planner's settings.
+        config: crate::pomcp::PomcpConfig,
+        /// The seed of the estimate at b0.
+        seed: u64,
+    },
 }
 
 /// When the loop of [`run`] stops.
@@ -149,6 +181,16 @@ impl Termination {
     pub fn residual_target(&self) -> f64 {
         self.residual_target
     }
+
+    /// The time limit, if any.
+    pub fn time_limit_duration(&self) -> Option<Duration> {
+        self.time_limit
+    }
+
+    /// The interrupt flag, if any.
+    pub fn interrupt_flag(&self) -> Option<&Arc<AtomicBool>> {
+        self.interrupt.as_ref()
+    }
 }
 
 /// Why the loop stopped.
@@ -188,6 +230,10 @@ pub struct Progress {
     pub residual: f64,
     /// Wall time since the run started (including any set-up the solver did first).
     pub elapsed: Duration,
+    /// The lower bound at b0 after this iteration, for solvers that keep one.
+    pub lower_b0: Option<f64>,
+    /// The upper bound at b0 after this iteration, for solvers that keep one.
+    pub upper_b0: Option<f64>,
 }
 
 /// What a run computed and why it stopped.
@@ -278,11 +324,14 @@ pub fn run_since<S: Solver>(
         }
         residual = solver.step();
         iterations += 1;
+        let bounds = solver.bounds_b0();
         observer(&Progress {
             solver: name,
             iteration: iterations,
             residual,
             elapsed: started.elapsed(),
+            lower_b0: bounds.map(|b| b.0),
+            upper_b0: bounds.map(|b| b.1).filter(|u| u.is_finite()),
         });
         if residual <= termination.residual_target {
             break TerminationReason::Converged;

@@ -1,6 +1,12 @@
-//! The solvers of tandem: MDP value iteration, QMDP, MMDP and the Freudenthal belief-grid
-//! MDP, for any model given as a [`tandem_pomdp::Momdp`] (a `.pomdp` file or a domain), and
-//! policy files.
+//! The solvers of tandem for any model given as a [`tandem_pomdp::Momdp`] (a `.pomdp` file
+//! or a domain), and policy files: the paper's MDP value iteration, QMDP, MMDP and
+//! Freudenthal belief-grid MDP; the fast informed and blind bounds ([`solve_fib`],
+//! [`solve_blind`]) and the [`Sawtooth`] bound; PBVI and Perseus ([`solve_pbvi`],
+//! [`solve_perseus`]); a heuristic search with both bounds in the style of HSVI2 / SARSOP
+//! ([`solve_sarsop`]); exact value iteration with incremental pruning ([`solve_exact`], on
+//! the small simplex method of [`lp`]); and the online planner POMCP ([`PomcpPolicy`]).
+//! Alpha vectors and sawtooth points are kept per observed part x over x's hidden values, so
+//! mixed observability shrinks every belief to the hidden part.
 //!
 //! Every solver implements [`Solver`]: one iteration per [`Solver::step`]. The shared loop
 //! [`run`] owns termination ([`Termination`]: residual target, iteration cap, time limit,
@@ -31,28 +37,50 @@
 //! ```
 
 mod belief_mdp;
+mod bounds;
 mod branches;
+mod dynamics;
 mod error;
+mod exact;
 mod executor;
 mod grid;
+pub mod lp;
 mod mmdp;
+mod point_based;
 pub mod policy_file;
+mod pomcp;
 mod qmdp;
+mod sawtooth;
+mod search;
 mod sweep;
 mod value_iteration;
+mod vectors;
 
 pub use belief_mdp::{
     BeliefGridPolicy, BeliefGridValues, BeliefMdp, BeliefMdpConfig, DEFAULT_MAX_BYTES,
     DEFAULT_MAX_VERTICES, solve_belief_mdp,
 };
+pub use bounds::{BlindPolicy, FastInformedBound, solve_blind, solve_fib};
 pub use error::SolverError;
+pub use exact::{
+    EXACT_MAX_ACTIONS, EXACT_MAX_HIDDEN, EXACT_MAX_OUTCOMES, EXACT_MAX_STATES, ExactConfig,
+    IncrementalPruning, solve_exact,
+};
 pub use executor::{
     Progress, Report, Solution, Solved, Solver, SolverParameters, Termination, TerminationReason,
     run, run_since,
 };
 pub use grid::{FreudenthalGrid, grid_vertices, simplex_vertices};
 pub use mmdp::{JointActionPolicy, Mmdp, solve_mmdp};
+pub use point_based::{
+    Expansion, Pbvi, PbviConfig, Perseus, PerseusConfig, solve_pbvi, solve_perseus,
+};
 pub use policy_file::{LoadedPolicy, PolicyFile, PolicyFileError, PolicyPayload};
+pub use pomcp::{
+    POMCP_MAX_DEPTH, POMCP_MAX_PARTICLES, Plan, PomcpConfig, PomcpPolicy, PomcpSolver, solve_pomcp,
+};
 pub use qmdp::{Qmdp, qmdp_policy, solve_qmdp};
+pub use sawtooth::Sawtooth;
+pub use search::{GapMeasure, Sarsop, SarsopConfig, SearchStats, solve_sarsop};
 pub use sweep::Sweep;
 pub use value_iteration::{MdpPolicy, ValueIteration, solve_mdp};

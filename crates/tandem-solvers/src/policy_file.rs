@@ -34,6 +34,7 @@ use crate::belief_mdp::{BeliefGridPolicy, BeliefGridValues};
 use crate::executor::{Report, SolverParameters};
 use crate::grid::grid_vertices;
 use crate::mmdp::JointActionPolicy;
+use crate::pomcp::{PomcpConfig, PomcpPolicy};
 use crate::value_iteration::MdpPolicy;
 
 /// The first bytes of every tandem policy file.
@@ -98,6 +99,13 @@ impl PolicyFile {
                 })?,
             ),
             PolicyPayload::Mdp(p) => LoadedPolicy::Mdp(p),
+            PolicyPayload::Pomcp(config) => {
+                LoadedPolicy::Pomcp(PomcpPolicy::new(Arc::clone(model), config).map_err(|e| {
+                    PolicyFileError::DoesNotFit {
+                        what: e.to_string(),
+                    }
+                })?)
+            }
         })
     }
 }
@@ -114,6 +122,8 @@ pub enum PolicyPayload {
     BeliefGrid(BeliefGridValues),
     /// MDP value iteration's greedy table.
     Mdp(MdpPolicy),
+    /// POMCP's settings: the policy plans online, on the model it is loaded with.
+    Pomcp(PomcpConfig),
 }
 
 impl PolicyPayload {
@@ -124,6 +134,7 @@ impl PolicyPayload {
             PolicyPayload::JointAction(_) => "joint-action table",
             PolicyPayload::BeliefGrid(_) => "belief grid",
             PolicyPayload::Mdp(_) => "MDP greedy table",
+            PolicyPayload::Pomcp(_) => "POMCP settings (online planner)",
         }
     }
 
@@ -161,6 +172,7 @@ impl PolicyPayload {
                     model.num_observed()
                 )
             }),
+            PolicyPayload::Pomcp(config) => config.check().err().map(|e| e.to_string()),
         }
     }
 }
@@ -180,6 +192,12 @@ impl From<&JointActionPolicy> for PolicyPayload {
 impl From<&BeliefGridPolicy> for PolicyPayload {
     fn from(p: &BeliefGridPolicy) -> Self {
         PolicyPayload::BeliefGrid(p.to_values())
+    }
+}
+
+impl From<&PomcpPolicy> for PolicyPayload {
+    fn from(p: &PomcpPolicy) -> Self {
+        PolicyPayload::Pomcp(p.config().clone())
     }
 }
 
@@ -286,6 +304,8 @@ pub enum LoadedPolicy {
     BeliefGrid(BeliefGridPolicy),
     /// MDP value iteration's greedy table.
     Mdp(MdpPolicy),
+    /// POMCP, planning online.
+    Pomcp(PomcpPolicy),
 }
 
 impl LoadedPolicy {
@@ -295,6 +315,7 @@ impl LoadedPolicy {
             LoadedPolicy::JointAction(p) => p,
             LoadedPolicy::BeliefGrid(p) => p,
             LoadedPolicy::Mdp(p) => p,
+            LoadedPolicy::Pomcp(p) => p,
         }
     }
 }

@@ -11,8 +11,9 @@ use rand_chacha::rand_core::{Rng, SeedableRng};
 use tandem_pomdp::{Belief, Momdp, Names, Policy, PomdpBuilder};
 use tandem_solvers::policy_file::{self, FORMAT_VERSION, MAGIC};
 use tandem_solvers::{
-    BeliefMdpConfig, PolicyFile, PolicyPayload, Report, Sweep, solve_belief_mdp, solve_mdp,
-    solve_mmdp, solve_qmdp,
+    BeliefMdpConfig, GapMeasure, LoadedPolicy, PolicyFile, PolicyPayload, PomcpConfig, Report,
+    SarsopConfig, Sweep, Termination, solve_belief_mdp, solve_mdp, solve_mmdp, solve_pomcp,
+    solve_qmdp, solve_sarsop,
 };
 
 /// Beliefs of Tiger to compare policies on.
@@ -113,6 +114,58 @@ fn a_joint_action_policy_round_trips_against_the_momdp_it_acts_on() {
         .map(|x| Belief::new(&momdp, x, vec![0.4, 0.6]).unwrap())
         .collect();
     check_round_trip(&file, &momdp, &solved.policy, &beliefs);
+}
+
+#[test]
+fn a_search_policy_round_trips_as_alpha_vectors() {
+    let model = Arc::new(tiger());
+    let term = Termination::new(1e-3).unwrap();
+    let solved = solve_sarsop(
+        &model,
+        SarsopConfig::sarsop(GapMeasure::Absolute),
+        &term,
+        |_| {},
+    )
+    .unwrap();
+    let file = file_of(&solved.report, &model, (&solved.policy).into());
+    assert_eq!(file.solver, "sarsop");
+    assert!(matches!(file.payload, PolicyPayload::AlphaVectors(_)));
+    check_round_trip(&file, &model, &solved.policy, &tiger_beliefs(&model));
+}
+
+#[test]
+fn a_pomcp_file_holds_its_settings_and_plans_the_same_after_loading() {
+    let model = Arc::new(tiger());
+    let config = PomcpConfig::for_model(&model, 300);
+    let term = Termination::new(1e-6).unwrap();
+    let solved = solve_pomcp(&model, config.clone(), 1, &term, |_| {}).unwrap();
+    let file = file_of(&solved.report, &model, (&solved.policy).into());
+    assert_eq!(file.payload, PolicyPayload::Pomcp(config));
+    assert_eq!(file.payload.kind(), "POMCP settings (online planner)");
+    let loaded = policy_file::decode(&policy_file::encode(&file), &model)
+        .unwrap()
+        .into_policy(&model)
+        .unwrap();
+    assert!(matches!(loaded, LoadedPolicy::Pomcp(_)));
+    for b in tiger_beliefs(&model) {
+        let seeded = || ChaCha8Rng::seed_from_u64(17);
+        assert_eq!(
+            loaded.action(&b, &mut seeded()),
+            solved.policy.action(&b, &mut seeded()),
+            "{b:?}"
+        );
+    }
+    // Settings no planner can use are refused when loading.
+    let mut broken = file.clone();
+    let PolicyPayload::Pomcp(c) = &mut broken.payload else {
+        unreachable!()
+    };
+    c.particles = 0;
+    let err = policy_file::decode(&policy_file::encode(&broken), &model).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "the policy does not fit this model: invalid particles: POMCP needs at least one particle"
+    );
 }
 
 /// A small file: the MDP table of Tiger.

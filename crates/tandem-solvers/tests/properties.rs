@@ -1,6 +1,9 @@
 //! Properties on random small valid POMDPs: QMDP and the belief-MDP are upper bounds (at
 //! least the exact value of a fixed policy), value iteration satisfies the Bellman equation
-//! to its residual bound, resolution 1 is the MDP bound, and interpolation is barycentric.
+//! to its residual bound, resolution 1 is the MDP bound, and interpolation is barycentric;
+//! the best blind policy is the best fixed action's exact value, and every lower bound (blind,
+//! PBVI, Perseus, the search's, exact value iteration's) lies below every upper bound (the
+//! search's, exact value iteration's, FIB, QMDP).
 
 mod common;
 
@@ -9,9 +12,13 @@ use std::sync::Arc;
 use common::bellman_error;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
+use std::time::Duration;
 use tandem_pomdp::{Belief, Momdp, Names, PomdpBuilder};
+
 use tandem_solvers::{
-    BeliefMdpConfig, FreudenthalGrid, Sweep, Termination, solve_belief_mdp, solve_mdp, solve_qmdp,
+    BeliefMdpConfig, ExactConfig, FreudenthalGrid, GapMeasure, PbviConfig, PerseusConfig,
+    SarsopConfig, Sweep, Termination, solve_belief_mdp, solve_blind, solve_exact, solve_fib,
+    solve_mdp, solve_pbvi, solve_perseus, solve_qmdp, solve_sarsop,
 };
 
 /// A random distribution over `n` values with some zeros.
@@ -156,5 +163,56 @@ proptest! {
             let back: f64 = weights.iter().map(|&(v, w)| w * grid.vertex(v).probs()[i]).sum();
             prop_assert!((back - p).abs() < 1e-12, "b({}) = {} back {}", i, p, back);
         }
+    }
+}
+
+proptest! {
+    // Fewer cases: each one runs six solvers, exact value iteration among them.
+    #![proptest_config(ProptestConfig {
+        cases: 24,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(2010),
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn every_lower_bound_lies_below_every_upper_bound(model in model()) {
+        let blind = solve_blind(&model, Sweep::GaussSeidel, &tight(), |_| {}).unwrap();
+        let best_fixed = (0..model.num_actions())
+            .map(|a| fixed_action_value(&model, a))
+            .fold(f64::NEG_INFINITY, f64::max);
+        prop_assert!((blind.report.value_b0 - best_fixed).abs() <= TOLERANCE,
+            "blind {} vs best fixed action {best_fixed}", blind.report.value_b0);
+        let fib = solve_fib(&model, Sweep::GaussSeidel, &tight(), |_| {}).unwrap();
+        let qmdp = solve_qmdp(&model, Sweep::GaussSeidel, &tight(), |_| {}).unwrap();
+        let budget = Duration::from_millis(300);
+        let search = solve_sarsop(&model, SarsopConfig::sarsop(GapMeasure::Absolute),
+            &Termination::new(1e-6).unwrap().time_limit(budget), |_| {}).unwrap();
+        let exact = solve_exact(&model, ExactConfig::new(),
+            &Termination::new(1e-7).unwrap().time_limit(budget), |_| {}).unwrap();
+        let term = Termination::new(1e-7).unwrap().time_limit(budget);
+        let pbvi = solve_pbvi(&model, PbviConfig::new(30, 1), &term, |_| {}).unwrap();
+        let perseus = solve_perseus(&model, PerseusConfig::new(30, 1), &term, |_| {}).unwrap();
+        let lowers = [
+            ("blind", blind.report.lower_b0.unwrap()),
+            ("pbvi", pbvi.report.lower_b0.unwrap()),
+            ("perseus", perseus.report.lower_b0.unwrap()),
+            ("search", search.report.lower_b0.unwrap()),
+            ("exact", exact.report.lower_b0.unwrap()),
+        ];
+        let mut uppers = vec![
+            ("search", search.report.upper_b0.unwrap()),
+            ("fib", fib.report.upper_b0.unwrap()),
+            ("qmdp", qmdp.report.value_b0),
+        ];
+        if let Some(u) = exact.report.upper_b0 {
+            uppers.push(("exact", u));
+        }
+        for (ln, lo) in lowers {
+            prop_assert!(lo >= lowers[0].1 - TOLERANCE, "{ln} {lo} below blind");
+            for &(un, up) in &uppers {
+                prop_assert!(lo <= up + TOLERANCE, "{ln} {lo} above {un} {up}");
+            }
+        }
+        prop_assert!(fib.report.value_b0 <= qmdp.report.value_b0 + TOLERANCE);
     }
 }

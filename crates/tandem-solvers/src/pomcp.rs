@@ -1,0 +1,450 @@
+//! POMCP (Silver & Veness 2010): an online Monte-Carlo tree search planner with a particle
+//! belief, usable as a policy wherever a [`Policy`] is.
+//!
+//! At every [`Policy::action`] call it plans from scratch, from the exact belief it is given:
+//! it draws `particles` states from that belief (the root's particle belief), and runs
+//! `simulations` simulations, simulation i starting from particle `i mod particles`. A
+//! simulation descends the tree of histories (nodes keyed by the outcome (x', z) seen after
+//! each action), choosing actions by UCB1, `argmax_a Q(h, a) + c √(ln N(h) / N(h, a))` with
+//! untried actions first (in action order), and sampling each step with the model's
+//! generative step; at the first node not yet in the tree it adds the node and estimates its
+//! value by a random rollout (uniform actions) of at most `rollout_depth` steps. Simulations
+//! end after `max_depth` steps from the root, or in an absorbing state (every action leads
+//! back with probability 1 and reward 0). Returns are discounted and averaged into Q(h, a).
+//!
+//! Rollouts run to `max_depth` by default, as in the paper. Where uniform random actions are
+//! much worse than the tree's (in Tiger they open a door two times in three, about -30 per
+//! step), long rollouts drown the value of the histories the tree has explored less, and the
+//! search keeps choosing the action whose subtree it explored most; a short `rollout_depth`
+//! keeps the random rollouts but bounds that bias.
+//!
+//! The exploration constant c defaults (in [`PomcpConfig::for_model`]) to the range of the
+//! model's immediate rewards, `max R - min R`, the scale of the value differences UCB1 must
+//! weigh (Silver & Veness set c to the range of returns seen). The action is the visited one
+//! with the best Q (the first within 1e-9 of the best); the value estimate is that Q.
+//!
+//! Every random number comes from the RNG passed in (a local ChaCha generator is seeded from
+//! its first draw), so a fixed seed gives a fixed plan.
+
+use std::sync::Arc;
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use serde::{Deserialize, Serialize};
+use tandem_pomdp::{Belief, Momdp, Policy, first_best, uniform_index};
+
+use crate::error::SolverError;
+use crate::executor::{Progress, Solution, Solved, Solver, SolverParameters, Termination, run};
+
+/// POMCP's settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PomcpConfig {
+    /// Simulations per decision.
+    pub simulations: u32,
+    /// States drawn from the belief at the root.
+    pub particles: u32,
+    /// Steps a simulation (tree descent and rollout together) takes at most.
+    pub max_depth: u32,
+    /// Steps a rollout takes at most beyond the node it starts from (within `max_depth`);
+    /// rewards after it count 0.
+    pub rollout_depth: u32,
+    /// The UCB1 exploration constant c.
+    pub exploration: f64,
+}
+
+impl PomcpConfig {
+    /// `simulations` simulations, as many particles, depth until γ^t falls below 0.01 (at
+    /// most 1000; 100 for an undiscounted model), and c the range of immediate rewards.
+    pub fn for_model(model: &Momdp, simulations: u32) -> Self {
+        let g = model.discount();
+        let max_depth = if g < 1.0 && g > 0.0 {
+            ((0.01f64).ln() / g.ln()).ceil().clamp(1.0, 1000.0) as u32
+        } else if g == 0.0 {
+            1
+        } else {
+            100
+        };
+        let (lo, hi) = model.reward_range();
+        PomcpConfig {
+            simulations,
+            particles: simulations.max(1),
+            max_depth,
+            rollout_depth: max_depth,
+            exploration: (hi - lo).max(1e-9),
+        }
+    }
+
+    /// Why these settings are unusable, if they are.
+    pub fn check(&self) -> Result<(), SolverError> {
+        let bad = |name, reason: &str| {
+            Err(SolverError::InvalidParameter {
+                name,
+                reason: reason.to_string(),
+            })
+        };
+        if self.simulations == 0 {
+            return bad(
+                "simulations",
+                "POMCP needs at least one simulation per decision",
+            );
+        }
+        if self.particles == 0 {
+            return bad("particles", "POMCP needs at least one particle");
+        }
+        if self.particles > POMCP_MAX_PARTICLES {
+            return bad(
+                "particles",
+                "at most 2^24 particles (they are allocated per decision)",
+            );
+        }
+        if self.max_depth == 0 {
+            return bad("depth", "a simulation must take at least one step");
+        }
+        if self.max_depth > POMCP_MAX_DEPTH {
+            return bad("depth", "a simulation takes at most 2^20 steps");
+        }
+        if !(self.exploration.is_finite() && self.exploration >= 0.0) {
+            return bad(
+                "exploration",
+                "the exploration constant must be a finite number at least 0",
+            );
+        }
+        Ok(())
+    }
+}
+
+const NONE: u32 = u32::MAX;
+
+/// The most particles a decision draws (a policy file asking for more is refused, so that no
+/// file can make a decision allocate without bound).
+pub const POMCP_MAX_PARTICLES: u32 = 1 << 24;
+
+/// The deepest a simulation goes.
+pub const POMCP_MAX_DEPTH: u32 = 1 << 20;
+
+/// A history node: its visit count and its action nodes (`actions` consecutive, or `NONE`).
+#[derive(Clone, Copy, Debug)]
+struct HistoryNode {
+    visits: u32,
+    first_action: u32,
+}
+
+/// An action node: N(h, a), Q(h, a) and the list of its children.
+#[derive(Clone, Copy, Debug)]
+struct ActionNode {
+    visits: u32,
+    value: f64,
+    first_child: u32,
+}
+
+/// A child of an action node: the outcome (x', z) and the history node it leads to.
+#[derive(Clone, Copy, Debug)]
+struct Link {
+    observed: u32,
+    observation: u32,
+    node: u32,
+    next: u32,
+}
+
+/// The search tree of one decision.
+#[derive(Debug, Default)]
+struct Tree {
+    histories: Vec<HistoryNode>,
+    actions: Vec<ActionNode>,
+    links: Vec<Link>,
+}
+
+impl Tree {
+    fn add_history(&mut self) -> u32 {
+        self.histories.push(HistoryNode {
+            visits: 0,
+            first_action: NONE,
+        });
+        (self.histories.len() - 1) as u32
+    }
+
+    fn expand(&mut self, h: u32, n_a: usize) {
+        self.histories[h as usize].first_action = self.actions.len() as u32;
+        for _ in 0..n_a {
+            self.actions.push(ActionNode {
+                visits: 0,
+                value: 0.0,
+                first_child: NONE,
+            });
+        }
+    }
+
+    /// The child of action node `an` for outcome (x', z), made if new.
+    fn child(&mut self, an: u32, observed: u32, observation: u32) -> u32 {
+        let mut l = self.actions[an as usize].first_child;
+        while l != NONE {
+            let link = self.links[l as usize];
+            if link.observed == observed && link.observation == observation {
+                return link.node;
+            }
+            l = link.next;
+        }
+        let node = self.add_history();
+        self.links.push(Link {
+            observed,
+            observation,
+            node,
+            next: self.actions[an as usize].first_child,
+        });
+        self.actions[an as usize].first_child = (self.links.len() - 1) as u32;
+        node
+    }
+}
+
+/// What one planning call found at the root.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The chosen action.
+    pub action: usize,
+    /// Its Q estimate: the value estimate at the belief.
+    pub value: f64,
+    /// Q(root, a) of every action (0 for an action never tried).
+    pub q: Vec<f64>,
+    /// N(root, a) of every action.
+    pub visits: Vec<u32>,
+}
+
+/// The POMCP planner as a policy; see the module documentation.
+#[derive(Clone, Debug)]
+pub struct PomcpPolicy {
+    model: Arc<Momdp>,
+    config: PomcpConfig,
+    absorbing: Vec<bool>,
+}
+
+impl PomcpPolicy {
+    /// A planner on `model` with these settings (checked).
+    pub fn new(model: Arc<Momdp>, config: PomcpConfig) -> Result<Self, SolverError> {
+        config.check()?;
+        let absorbing = (0..model.num_states())
+            .map(|s| {
+                (0..model.num_actions()).all(|a| {
+                    let (next, probs) = model.successors(s, a);
+                    next == [s as u32] && probs == [1.0] && model.reward(s, a) == 0.0
+                })
+            })
+            .collect();
+        Ok(PomcpPolicy {
+            model,
+            config,
+            absorbing,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &PomcpConfig {
+        &self.config
+    }
+
+    /// The model it plans on.
+    pub fn model(&self) -> &Arc<Momdp> {
+        &self.model
+    }
+
+    /// Plans from `belief`, drawing every random number from `rng`.
+    pub fn plan(&self, belief: &Belief, rng: &mut dyn Rng) -> Plan {
+        let model = &*self.model;
+        let n_a = model.num_actions();
+        let mut rng = ChaCha8Rng::seed_from_u64(rng.next_u64());
+        // The root's particles, drawn from the exact belief.
+        let first = model.states_of(belief.observed()).start;
+        let probs = belief.probs();
+        let total: f64 = probs.iter().sum();
+        let particles: Vec<usize> = (0..self.config.particles)
+            .map(|_| first + tandem_pomdp::sample_weighted(&mut rng, probs, total))
+            .collect();
+        let mut tree = Tree::default();
+        let root = tree.add_history();
+        tree.expand(root, n_a);
+        let mut path: Vec<(u32, u32, f64)> = Vec::with_capacity(self.config.max_depth as usize);
+        for i in 0..self.config.simulations {
+            let s = particles[i as usize % particles.len()];
+            self.simulate(&mut tree, root, s, &mut path, &mut rng);
+        }
+        let first_action = tree.histories[root as usize].first_action as usize;
+        let stats = &tree.actions[first_action..first_action + n_a];
+        let visits: Vec<u32> = stats.iter().map(|a| a.visits).collect();
+        let q: Vec<f64> = stats.iter().map(|a| a.value).collect();
+        let masked: Vec<f64> = stats
+            .iter()
+            .map(|a| {
+                if a.visits > 0 {
+                    a.value
+                } else {
+                    f64::NEG_INFINITY
+                }
+            })
+            .collect();
+        let action = first_best(&masked).unwrap_or(0);
+        Plan {
+            action,
+            value: q[action],
+            q,
+            visits,
+        }
+    }
+
+    /// One simulation from state `s` at history `root`.
+    fn simulate(
+        &self,
+        tree: &mut Tree,
+        root: u32,
+        mut s: usize,
+        path: &mut Vec<(u32, u32, f64)>,
+        rng: &mut ChaCha8Rng,
+    ) {
+        let model = &*self.model;
+        let n_a = model.num_actions();
+        let gamma = model.discount();
+        let c = self.config.exploration;
+        path.clear();
+        let mut h = root;
+        let mut depth = 0;
+        let tail = loop {
+            if depth >= self.config.max_depth || self.absorbing[s] {
+                break 0.0;
+            }
+            if tree.histories[h as usize].first_action == NONE {
+                tree.expand(h, n_a);
+                break self.rollout(s, depth, rng);
+            }
+            let first = tree.histories[h as usize].first_action as usize;
+            let n_h = tree.histories[h as usize].visits;
+            let a = ucb(&tree.actions[first..first + n_a], n_h, c);
+            let step = model.sample_step(s, a, rng);
+            let an = (first + a) as u32;
+            path.push((h, an, step.reward));
+            let x = model.observed_of(step.next) as u32;
+            h = tree.child(an, x, step.observation as u32);
+            s = step.next;
+            depth += 1;
+        };
+        let mut g = tail;
+        for &(h, an, r) in path.iter().rev() {
+            g = r + gamma * g;
+            tree.histories[h as usize].visits += 1;
+            let node = &mut tree.actions[an as usize];
+            node.visits += 1;
+            node.value += (g - node.value) / node.visits as f64;
+        }
+    }
+
+    /// The discounted return of uniform random actions from `s`, `depth` steps in.
+    fn rollout(&self, mut s: usize, mut depth: u32, rng: &mut ChaCha8Rng) -> f64 {
+        let model = &*self.model;
+        let n_a = model.num_actions();
+        let gamma = model.discount();
+        let (mut g, mut discount) = (0.0, 1.0);
+        let end = self
+            .config
+            .max_depth
+            .min(depth.saturating_add(self.config.rollout_depth));
+        while depth < end && !self.absorbing[s] {
+            let a = uniform_index(rng, n_a);
+            let step = model.sample_step(s, a, rng);
+            g += discount * step.reward;
+            discount *= gamma;
+            s = step.next;
+            depth += 1;
+        }
+        g
+    }
+}
+
+/// UCB1's choice among `actions` of a node visited `n` times: the first untried action, or
+/// the first maximising `Q + c √(ln n / n_a)`.
+fn ucb(actions: &[ActionNode], n: u32, c: f64) -> usize {
+    if let Some(a) = actions.iter().position(|a| a.visits == 0) {
+        return a;
+    }
+    let ln_n = (n.max(1) as f64).ln();
+    let mut best = 0;
+    let mut best_v = f64::NEG_INFINITY;
+    for (a, node) in actions.iter().enumerate() {
+        let v = node.value + c * (ln_n / node.visits as f64).sqrt();
+        if v > best_v {
+            best_v = v;
+            best = a;
+        }
+    }
+    best
+}
+
+impl Policy for PomcpPolicy {
+    fn action(&self, belief: &Belief, rng: &mut dyn Rng) -> usize {
+        self.plan(belief, rng).action
+    }
+}
+
+/// POMCP as a solver: it has no offline work; its one step plans at b0 (at each initial
+/// observed part) with a generator seeded by `seed`, to report the root's value estimate, and
+/// it returns the planner itself as the policy. The residual is 0 after that step.
+#[derive(Debug)]
+pub struct PomcpSolver {
+    policy: PomcpPolicy,
+    seed: u64,
+    value_b0: f64,
+}
+
+impl PomcpSolver {
+    /// The planner on `model`, with `seed` for the estimate at b0.
+    pub fn new(model: Arc<Momdp>, config: PomcpConfig, seed: u64) -> Result<Self, SolverError> {
+        Ok(PomcpSolver {
+            policy: PomcpPolicy::new(model, config)?,
+            seed,
+            value_b0: f64::NAN,
+        })
+    }
+}
+
+impl Solver for PomcpSolver {
+    type Output = PomcpPolicy;
+
+    fn name(&self) -> &'static str {
+        "pomcp"
+    }
+
+    fn parameters(&self) -> SolverParameters {
+        SolverParameters::Pomcp {
+            config: self.policy.config.clone(),
+            seed: self.seed,
+        }
+    }
+
+    fn step(&mut self) -> f64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        self.value_b0 = self
+            .policy
+            .model
+            .initial_beliefs()
+            .iter()
+            .map(|(w, b)| w * self.policy.plan(b, &mut rng).value)
+            .sum();
+        0.0
+    }
+
+    fn finish(self) -> Solution<PomcpPolicy> {
+        Solution::new(self.policy, self.value_b0)
+    }
+}
+
+/// "Solves" `model` by POMCP: checks the settings and estimates the value at b0.
+pub fn solve_pomcp(
+    model: &Arc<Momdp>,
+    config: PomcpConfig,
+    seed: u64,
+    termination: &Termination,
+    observer: impl FnMut(&Progress),
+) -> Result<Solved<PomcpPolicy>, SolverError> {
+    Ok(run(
+        PomcpSolver::new(Arc::clone(model), config, seed)?,
+        termination,
+        observer,
+    ))
+}

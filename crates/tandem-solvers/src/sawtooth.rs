@@ -1,0 +1,456 @@
+//! The sawtooth upper bound (Hauskrecht 2000): corner values per state and, per observed part
+//! x, a set of belief points with upper-bound values, interpolated at any belief.
+//!
+//! With corner values c (an upper bound on the value of each state known for certain) and
+//! points (b_i, v_i) of x, the bound at a belief b of x is
+//!
+//! `V̄(b) = c·b + min(0, min_i (v_i - c·b_i) · min_{y ∈ supp b_i} b(y) / b_i(y))`.
+//!
+//! Why it is valid: with `r = min_y b(y) / b_i(y)`, `b = r b_i + (1 - r) b'` for a belief b',
+//! and the optimal value is convex, so `V*(b) ≤ r v_i + (1 - r) c·b' = c·b + r (v_i - c·b_i)`.
+//! Any corner values and points that are upper bounds give an upper bound, so points may be
+//! dropped (pruning) and corners lowered at any time.
+//!
+//! Points carry serial numbers that only grow, so a caller can cache a bound at a belief and
+//! later fold in just the points added since (the bound only decreases as points arrive).
+//! Lowering the corner of a state y changes `c·b` and the offsets `v_i - c·b_i` of the points
+//! with y in their support, but only where b(y) > 0 (elsewhere those points' ratio is 0), so
+//! each x keeps a log of its lowered corners and a cache need start over only when one of
+//! them lies in its belief's support.
+
+use tandem_pomdp::{Belief, Momdp};
+
+use crate::dynamics::sparse_of;
+
+const NO_SET: u32 = u32::MAX;
+
+/// The points of one observed part.
+#[derive(Clone, Debug, Default)]
+struct PointSet {
+    /// Serial number of each point, increasing.
+    ids: Vec<u32>,
+    start: Vec<usize>,
+    idx: Vec<u32>,
+    p: Vec<f64>,
+    /// The point's value.
+    value: Vec<f64>,
+    /// `value - c·b_i`, with the current corners.
+    offset: Vec<f64>,
+    next_id: u32,
+    size_at_prune: usize,
+    /// For each hidden value y of x, the positions of the points whose most likely value is
+    /// y, increasing. A point can lower the bound at b only if b(y) > 0 for its most likely
+    /// y (its ratio is 0 otherwise), so a query visits only the buckets of b's support.
+    buckets: Vec<Vec<u32>>,
+    /// Each point's most likely hidden value and the inverse of its probability there.
+    key: Vec<(u32, f64)>,
+    /// The inverse of every stored probability (ratios multiply instead of dividing).
+    inv: Vec<f64>,
+}
+
+impl PointSet {
+    fn new(len: usize) -> Self {
+        PointSet {
+            start: vec![0],
+            buckets: vec![Vec::new(); len],
+            ..PointSet::default()
+        }
+    }
+
+    fn push(&mut self, id: u32, idx: &[u32], p: &[f64], value: f64, offset: f64) {
+        let mut key = (idx[0], p[0]);
+        for (&i, &q) in idx.iter().zip(p) {
+            if q > key.1 {
+                key = (i, q);
+            }
+        }
+        self.buckets[key.0 as usize].push(self.ids.len() as u32);
+        self.key.push((key.0, 1.0 / key.1));
+        self.ids.push(id);
+        self.idx.extend_from_slice(idx);
+        self.p.extend_from_slice(p);
+        self.inv.extend(p.iter().map(|q| 1.0 / q));
+        self.start.push(self.idx.len());
+        self.value.push(value);
+        self.offset.push(offset);
+    }
+
+    /// The smallest `offset_k · ratio_k(b)` (or 0) over the points k numbered at least
+    /// `from`, other than `skip`, for which `keep(k)`, with `dense` holding b.
+    fn min_offset(
+        &self,
+        idx: &[u32],
+        dense: &[f64],
+        from: u32,
+        skip: Option<usize>,
+        keep: impl Fn(usize) -> bool,
+    ) -> f64 {
+        let mut best = 0.0f64;
+        let first = self.ids.partition_point(|&id| id < from);
+        let fresh = self.ids.len() - first;
+        if fresh <= 4 * idx.len() {
+            // Few points to look at: visit them in order rather than bucket by bucket.
+            for k in first..self.ids.len() {
+                if skip != Some(k) && keep(k) {
+                    self.consider(k, dense, &mut best);
+                }
+            }
+            return best;
+        }
+        for &y in idx {
+            let bucket = &self.buckets[y as usize];
+            let begin = if first == 0 {
+                0
+            } else {
+                bucket.partition_point(|&k| (k as usize) < first)
+            };
+            for &k in &bucket[begin..] {
+                let k = k as usize;
+                if skip != Some(k) && keep(k) {
+                    self.consider(k, dense, &mut best);
+                }
+            }
+        }
+        best
+    }
+
+    /// Lowers `best` to point k's `offset · ratio(b)` if that is smaller (`dense` holds b).
+    #[inline]
+    fn consider(&self, k: usize, dense: &[f64], best: &mut f64) {
+        let offset = self.offset[k];
+        if offset >= *best {
+            return;
+        }
+        // `offset · ratio < best` needs `ratio > best / offset`; the ratio only falls as the
+        // point's entries are scanned, so stop as soon as it is down to that.
+        let limit = *best / offset;
+        let (y, inv_y) = self.key[k];
+        let mut ratio = dense[y as usize] * inv_y;
+        if ratio <= limit {
+            return;
+        }
+        let r = self.start[k]..self.start[k + 1];
+        for (&i, &inv) in self.idx[r.clone()].iter().zip(&self.inv[r]) {
+            let q = dense[i as usize] * inv;
+            if q < ratio {
+                ratio = q;
+                if ratio <= limit {
+                    return;
+                }
+            }
+        }
+        *best = offset * ratio;
+    }
+
+    fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    fn point(&self, k: usize) -> (&[u32], &[f64]) {
+        let r = self.start[k]..self.start[k + 1];
+        (&self.idx[r.clone()], &self.p[r])
+    }
+}
+
+/// Corner values and belief points, per observed part.
+#[derive(Clone, Debug)]
+pub struct Sawtooth {
+    observed_start: Vec<usize>,
+    corners: Vec<f64>,
+    /// For each x, the hidden values whose corner was lowered, in order.
+    lowered: Vec<Vec<u32>>,
+    slot: Vec<u32>,
+    sets: Vec<PointSet>,
+}
+
+impl Sawtooth {
+    /// A bound with these corner values (one per state of `model`) and no point.
+    ///
+    /// # Panics
+    /// If there is not one corner value per state.
+    pub fn new(model: &Momdp, corners: Vec<f64>) -> Self {
+        assert_eq!(
+            corners.len(),
+            model.num_states(),
+            "one corner value per state"
+        );
+        Sawtooth {
+            observed_start: model.observed_starts().to_vec(),
+            corners,
+            lowered: vec![Vec::new(); model.num_observed()],
+            slot: vec![NO_SET; model.num_observed()],
+            sets: Vec::new(),
+        }
+    }
+
+    /// A bound whose corners are `max_a Q(s, a)` of an upper-bound table (FIB's, say),
+    /// indexed `s * actions + a`.
+    pub fn from_q(model: &Momdp, q: &[f64]) -> Self {
+        let n_a = model.num_actions();
+        let corners = q
+            .chunks_exact(n_a)
+            .map(|row| row.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+            .collect();
+        Sawtooth::new(model, corners)
+    }
+
+    /// The corner value of state `s`.
+    pub fn corner(&self, s: usize) -> f64 {
+        self.corners[s]
+    }
+
+    /// The number of points of observed part `x`.
+    pub fn points(&self, x: usize) -> usize {
+        match self.slot[x] {
+            NO_SET => 0,
+            k => self.sets[k as usize].len(),
+        }
+    }
+
+    /// The number of points over every observed part.
+    pub fn total_points(&self) -> usize {
+        self.sets.iter().map(PointSet::len).sum()
+    }
+
+    /// The bound at `belief`.
+    pub fn value(&self, belief: &Belief) -> f64 {
+        let (idx, p) = sparse_of(belief.probs());
+        let mut dense = vec![0.0; belief.probs().len()];
+        self.value_from(belief.observed(), &idx, &p, 0, &mut dense)
+    }
+
+    /// Adds the point (`belief`, `value`): a belief certain of one state lowers that corner
+    /// instead. Returns whether the bound changed (a value not below the bound at the belief
+    /// changes nothing and is not stored).
+    pub fn add(&mut self, belief: &Belief, value: f64) -> bool {
+        let (idx, p) = sparse_of(belief.probs());
+        let mut dense = vec![0.0; belief.probs().len()];
+        if value >= self.value_from(belief.observed(), &idx, &p, 0, &mut dense) {
+            return false;
+        }
+        self.insert(belief.observed(), &idx, &p, value);
+        true
+    }
+
+    /// x's epoch: the number of times a corner of x was lowered.
+    #[inline]
+    pub(crate) fn epoch(&self, x: usize) -> u32 {
+        self.lowered[x].len() as u32
+    }
+
+    /// Whether a corner lowered since epoch `since` of x is in the support `idx` (sorted).
+    #[inline]
+    pub(crate) fn corners_lowered_in(&self, x: usize, since: u32, idx: &[u32]) -> bool {
+        self.lowered[x][since as usize..]
+            .iter()
+            .any(|y| idx.binary_search(y).is_ok())
+    }
+
+    /// The serial number the next point of x will get.
+    #[inline]
+    pub(crate) fn next_id(&self, x: usize) -> u32 {
+        match self.slot[x] {
+            NO_SET => 0,
+            k => self.sets[k as usize].next_id,
+        }
+    }
+
+    /// `c·b` for a sparse belief of x.
+    #[inline]
+    pub(crate) fn corner_value(&self, x: usize, idx: &[u32], p: &[f64]) -> f64 {
+        let c = &self.corners[self.observed_start[x]..];
+        let mut acc = 0.0;
+        for (&i, &q) in idx.iter().zip(p) {
+            acc += q * c[i as usize];
+        }
+        acc
+    }
+
+    /// The bound at the sparse belief (`idx`, `p`) of x from the corners and the points with
+    /// serial number at least `from` only. `dense` is scratch of at least x's hidden length,
+    /// all zeros, and is left all zeros.
+    pub(crate) fn value_from(
+        &self,
+        x: usize,
+        idx: &[u32],
+        p: &[f64],
+        from: u32,
+        dense: &mut [f64],
+    ) -> f64 {
+        let base = self.corner_value(x, idx, p);
+        base + self.min_offset_from(x, idx, p, from, dense, None)
+    }
+
+    /// `min(0, min_i offset_i · ratio_i(b))` over the points of x numbered at least `from`,
+    /// leaving out position `skip`.
+    pub(crate) fn min_offset_from(
+        &self,
+        x: usize,
+        idx: &[u32],
+        p: &[f64],
+        from: u32,
+        dense: &mut [f64],
+        skip: Option<usize>,
+    ) -> f64 {
+        let set = match self.slot[x] {
+            NO_SET => return 0.0,
+            k => &self.sets[k as usize],
+        };
+        if set.ids.last().is_none_or(|&last| last < from) {
+            return 0.0;
+        }
+        for (&i, &q) in idx.iter().zip(p) {
+            dense[i as usize] = q;
+        }
+        let best = set.min_offset(idx, dense, from, skip, |_| true);
+        for &i in idx {
+            dense[i as usize] = 0.0;
+        }
+        best
+    }
+
+    /// Stores the point (b, v) of x, or lowers the corner when b is certain of one state. The
+    /// caller checked that v improves on the bound at b.
+    pub(crate) fn insert(&mut self, x: usize, idx: &[u32], p: &[f64], value: f64) {
+        if idx.len() == 1 {
+            let s = self.observed_start[x] + idx[0] as usize;
+            if value < self.corners[s] {
+                self.corners[s] = value;
+                self.lowered[x].push(idx[0]);
+                self.refresh_offsets(x);
+            }
+            return;
+        }
+        if self.slot[x] == NO_SET {
+            self.slot[x] = self.sets.len() as u32;
+            let len = self.observed_start[x + 1] - self.observed_start[x];
+            self.sets.push(PointSet::new(len));
+        }
+        let offset = value - self.corner_value(x, idx, p);
+        let set = &mut self.sets[self.slot[x] as usize];
+        let id = set.next_id;
+        set.next_id += 1;
+        set.push(id, idx, p, value, offset);
+    }
+
+    fn refresh_offsets(&mut self, x: usize) {
+        if self.slot[x] == NO_SET {
+            return;
+        }
+        let k = self.slot[x] as usize;
+        let mut set = std::mem::take(&mut self.sets[k]);
+        for j in 0..set.len() {
+            let (idx, p) = set.point(j);
+            set.offset[j] = set.value[j] - self.corner_value(x, idx, p);
+        }
+        self.sets[k] = set;
+    }
+
+    /// Whether x's points have grown by more than `growth` (a fraction) since they were last
+    /// pruned, and number more than `floor`.
+    pub(crate) fn wants_pruning(&self, x: usize, growth: f64, floor: usize) -> bool {
+        match self.slot[x] {
+            NO_SET => false,
+            k => {
+                let set = &self.sets[k as usize];
+                set.len() > floor && set.len() as f64 > (1.0 + growth) * set.size_at_prune as f64
+            }
+        }
+    }
+
+    /// Drops the points of x whose value the other kept points (and the corners) already give
+    /// at their belief, within `tolerance`. `dense` as for [`Sawtooth::value_from`]. Returns
+    /// how many were dropped.
+    pub(crate) fn prune(&mut self, x: usize, tolerance: f64, dense: &mut [f64]) -> usize {
+        if self.slot[x] == NO_SET {
+            return 0;
+        }
+        let k = self.slot[x] as usize;
+        let set = std::mem::take(&mut self.sets[k]);
+        let n = set.len();
+        let mut keep = vec![true; n];
+        for j in 0..n {
+            let (idx, p) = set.point(j);
+            for (&i, &q) in idx.iter().zip(p) {
+                dense[i as usize] = q;
+            }
+            let base = self.corner_value(x, idx, p);
+            let others = set.min_offset(idx, dense, 0, Some(j), |k| keep[k]);
+            for &i in idx {
+                dense[i as usize] = 0.0;
+            }
+            if base + others <= set.value[j] + tolerance {
+                keep[j] = false;
+            }
+        }
+        let dropped = keep.iter().filter(|&&k| !k).count();
+        let mut out = if dropped > 0 {
+            let mut out = PointSet::new(set.buckets.len());
+            out.next_id = set.next_id;
+            for j in (0..n).filter(|&j| keep[j]) {
+                let (idx, p) = set.point(j);
+                out.push(set.ids[j], idx, p, set.value[j], set.offset[j]);
+            }
+            out
+        } else {
+            set
+        };
+        out.size_at_prune = out.len();
+        self.sets[k] = out;
+        dropped
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tandem_pomdp::{Names, PomdpBuilder};
+
+    fn two_states() -> Momdp {
+        let mut b = PomdpBuilder::new(Names::Count(2), Names::Count(1), Names::Count(1), 0.5);
+        b.transition(0, 0, 0, 1.0).transition(1, 0, 1, 1.0);
+        b.initial(0, 1.0);
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn the_interpolation_is_the_corners_lowered_by_the_tightest_point() {
+        // Corners 10 and 20; a point at (0.5, 0.5) with value 12 lies 3 below the corners'
+        // line there. At (0.75, 0.25): 12.5 on the line, ratio min(0.75/0.5, 0.25/0.5) = 0.5,
+        // so 12.5 - 1.5 = 11.
+        let model = two_states();
+        let mut st = Sawtooth::new(&model, vec![10.0, 20.0]);
+        let mid = Belief::new(&model, 0, vec![0.5, 0.5]).unwrap();
+        assert!(st.add(&mid, 12.0));
+        assert!((st.value(&mid) - 12.0).abs() < 1e-12);
+        let b = Belief::new(&model, 0, vec![0.75, 0.25]).unwrap();
+        assert!((st.value(&b) - 11.0).abs() < 1e-12);
+        // A corner belief is the corner value, untouched by the point.
+        let corner = Belief::new(&model, 0, vec![1.0, 0.0]).unwrap();
+        assert!((st.value(&corner) - 10.0).abs() < 1e-12);
+        // A point above the bound changes nothing; a certain belief lowers its corner.
+        assert!(!st.add(&b, 11.5));
+        assert!(st.add(&corner, 8.0));
+        assert_eq!(st.corner(0), 8.0);
+        // Offsets follow the new corner: the line at mid is 14, the point 2 below it.
+        assert!((st.value(&mid) - 12.0).abs() < 1e-12);
+        // At (0.75, 0.25) the line gives 11 and the point 0.5 · 2 less.
+        assert!((st.value(&b) - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pruning_drops_points_the_others_already_imply() {
+        let model = two_states();
+        let mut st = Sawtooth::new(&model, vec![10.0, 10.0]);
+        let mid = Belief::new(&model, 0, vec![0.5, 0.5]).unwrap();
+        let near = Belief::new(&model, 0, vec![0.6, 0.4]).unwrap();
+        assert!(st.add(&near, 9.0));
+        assert!(st.add(&mid, 5.0));
+        // The point at mid implies 10 - 5 · min(0.6/0.5, 0.4/0.5) = 6 at `near`, below 9.
+        let mut dense = vec![0.0; 2];
+        assert_eq!(st.prune(0, 1e-12, &mut dense), 1);
+        assert_eq!(st.points(0), 1);
+        assert!((st.value(&near) - 6.0).abs() < 1e-12);
+        assert!((st.value(&mid) - 5.0).abs() < 1e-12);
+    }
+}

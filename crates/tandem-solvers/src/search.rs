@@ -1,0 +1,753 @@
+//! Heuristic search with an upper and a lower bound, in the style of HSVI2 (Smith & Simmons
+//! 2005) and SARSOP (Kurniawati, Hsu & Lee 2008), over beliefs (x, b(y)) of a
+//! mixed-observability model.
+//!
+//! - **Bounds.** The lower bound is a set of alpha vectors per observed part x (over x's hidden
+//!   values), starting from the best blind policy. The upper bound is the smaller of the fast
+//!   informed bound and a sawtooth interpolation ([`crate::Sawtooth`]) whose corners start at
+//!   FIB's `max_a Q(s, a)`; so it starts at FIB and never exceeds it. Both starting bounds are
+//!   iterated tightly and shifted by their convergence margin, so they are guaranteed bounds.
+//! - **Belief tree.** Beliefs reached from b0 are nodes; a node's children, per action, are its
+//!   outcomes (x', z) with their probability and posterior, computed once. Equal beliefs
+//!   reached along different paths share a node. Each node caches its bounds and, because
+//!   vectors and points carry growing serial numbers, refreshes them by scanning only what was
+//!   added since.
+//! - **Trials.** Each [`Solver::step`] is one trial: from b0, follow the action best by the
+//!   upper bound and the outcome with the largest weighted excess gap, with SARSOP's targets
+//!   L and U, until the node's gap is small (`≤ κ ε γ^-t`) or its upper bound cannot help the
+//!   targets; then back both bounds up along the path, deepest first (a new alpha vector where
+//!   the lower bound improves, a new sawtooth point or a lower corner where the upper bound
+//!   does). The trial precision ε is `trial_fraction` times the gap at b0.
+//! - **Pruning.** A new vector removes the vectors of its x it dominates pointwise; when an
+//!   x's vectors have grown by `prune_growth` since the last pruning, those best at none of
+//!   x's expanded beliefs are dropped (SARSOP's pruning over the sampled beliefs), and the
+//!   sawtooth points implied by the others are dropped likewise.
+//!
+//! The step's residual is the gap at b0: `upper - lower` with [`GapMeasure::Absolute`], or
+//! `(upper - lower) / |lower|` with [`GapMeasure::Relative`]; so [`Termination`]'s target is
+//! a target gap in that measure, and the observer sees the gap (and, in
+//! [`Progress::lower_b0`] and [`Progress::upper_b0`], both bounds) after every trial. The
+//! search is deterministic: it draws no random numbers, and every sum runs in a fixed order.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use tandem_pomdp::hash::{FastHasher, FastMap};
+use tandem_pomdp::{AlphaVectorPolicy, Momdp, first_best};
+
+use crate::bounds::{BlindPolicy, FastInformedBound, START_MAX_SWEEPS, start_sweep};
+use crate::dynamics::{BeliefArena, Branches, Dynamics, sparse_dot, sparse_of};
+use crate::error::{SolverError, check_discounted};
+use crate::executor::{
+    Progress, Solution, Solved, Solver, SolverParameters, Termination, run_since,
+};
+use crate::point_based::start_residual;
+use crate::sawtooth::Sawtooth;
+use crate::vectors::{LowerBound, VectorId};
+
+use std::hash::Hasher;
+use std::time::Instant;
+
+/// How the gap at b0 is measured (the step's residual).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GapMeasure {
+    /// `upper - lower`.
+    Absolute,
+    /// `(upper - lower) / |lower|` (infinite while the lower bound is 0 and the gap is not).
+    Relative,
+}
+
+/// The heuristic search's settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SarsopConfig {
+    /// How the gap at b0, the step's residual, is measured.
+    pub gap: GapMeasure,
+    /// The trial precision ε as a fraction of the gap at b0 (SARSOP's 0.5).
+    pub trial_fraction: f64,
+    /// A trial stops at a node whose gap is at most `kappa ε γ^-t` (SARSOP's 0.5).
+    pub kappa: f64,
+    /// Vectors (and points) of an observed part are pruned when they have grown by this
+    /// fraction since the last pruning (SARSOP's 0.1).
+    pub prune_growth: f64,
+    /// The deepest a trial goes.
+    pub max_depth: u32,
+}
+
+impl SarsopConfig {
+    /// SARSOP's settings: an absolute gap, ε half the gap at b0, κ = 0.5, pruning at 10%
+    /// growth, trials at most 1000 deep.
+    pub fn sarsop(gap: GapMeasure) -> Self {
+        SarsopConfig {
+            gap,
+            trial_fraction: 0.5,
+            kappa: 0.5,
+            prune_growth: 0.1,
+            max_depth: 1000,
+        }
+    }
+}
+
+const NONE: u32 = u32::MAX;
+
+/// Vectors or points of an observed part are only pruned once they number more than this.
+const PRUNE_FLOOR: usize = 16;
+
+/// New nodes' bounds are computed in parallel when their work (support sizes times the
+/// vectors and points to scan) reaches this.
+const PARALLEL_WORK: usize = 1 << 18;
+
+/// New nodes per parallel task.
+const PARALLEL_CHUNK: usize = 8;
+
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    x: u32,
+    /// The first of the node's `actions` edges, or `NONE` before it is expanded.
+    edges: u32,
+    lo: f64,
+    lo_id: VectorId,
+    lo_checked: VectorId,
+    lo_removals: u32,
+    up: f64,
+    up_checked: u32,
+    up_epoch: u32,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Edge {
+    reward: f64,
+    first: u32,
+    len: u32,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Child {
+    prob: f64,
+    node: u32,
+    observation: u32,
+}
+
+/// Counters of a search, for reports and benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SearchStats {
+    /// Trials run.
+    pub trials: u64,
+    /// Belief nodes in the tree.
+    pub nodes: usize,
+    /// Nodes whose outcomes were computed.
+    pub expanded: usize,
+    /// Backups done (each of both bounds at one node).
+    pub backups: u64,
+    /// Alpha vectors stored beyond the blind ones.
+    pub vectors: usize,
+    /// Sawtooth points stored.
+    pub points: usize,
+}
+
+/// The heuristic search solver (HSVI2 / SARSOP style); see the module documentation.
+#[derive(Debug)]
+pub struct Sarsop<'m> {
+    d: Dynamics<'m>,
+    config: SarsopConfig,
+    fib: Vec<f64>,
+    lower: LowerBound,
+    upper: Sawtooth,
+    nodes: Vec<Node>,
+    beliefs: BeliefArena,
+    edges: Vec<Edge>,
+    children: Vec<Child>,
+    dedup: FastMap<u64, u32>,
+    roots: Vec<(f64, u32)>,
+    /// The expanded nodes of each observed part (the beliefs pruning keeps vectors for).
+    expanded_of: FastMap<u32, Vec<u32>>,
+    branches: Branches,
+    dense: Vec<f64>,
+    path: Vec<u32>,
+    q_lo: Vec<f64>,
+    q_up: Vec<f64>,
+    vector: Vec<f64>,
+    ids: Vec<VectorId>,
+    keys: Vec<(u32, u32)>,
+    touched: Vec<u32>,
+    fresh: Vec<u32>,
+    /// Consecutive trials that improved no bound anywhere; each halves ε for the next.
+    stalled: u32,
+    stats: SearchStats,
+}
+
+impl<'m> Sarsop<'m> {
+    /// The search on `model`, with its starting bounds computed now; refuses a model whose
+    /// discount is not below 1, or settings out of range.
+    pub fn new(model: &'m Momdp, config: SarsopConfig) -> Result<Self, SolverError> {
+        check_discounted("sarsop", model.discount())?;
+        for (name, v, ok) in [
+            (
+                "trial fraction",
+                config.trial_fraction,
+                config.trial_fraction > 0.0,
+            ),
+            ("kappa", config.kappa, config.kappa >= 0.0),
+            (
+                "prune growth",
+                config.prune_growth,
+                config.prune_growth >= 0.0,
+            ),
+        ] {
+            if !(v.is_finite() && ok) {
+                return Err(SolverError::InvalidParameter {
+                    name,
+                    reason: format!("{v} is out of range"),
+                });
+            }
+        }
+        let target = start_residual(model);
+        let (fib, _) = FastInformedBound::new(model, start_sweep(model))?
+            .converged_upper(target, START_MAX_SWEEPS);
+        let blind =
+            BlindPolicy::new(model, start_sweep(model))?.converged_lower(target, START_MAX_SWEEPS);
+        let upper = Sawtooth::from_q(model, &fib);
+        let lower = LowerBound::new(model, &blind);
+        let max_hidden = (0..model.num_observed())
+            .map(|x| model.hidden_len(x))
+            .max()
+            .unwrap_or(1);
+        let n_a = model.num_actions();
+        let mut search = Sarsop {
+            d: Dynamics::new(model),
+            config,
+            fib,
+            lower,
+            upper,
+            nodes: Vec::new(),
+            beliefs: BeliefArena::new(),
+            edges: Vec::new(),
+            children: Vec::new(),
+            dedup: FastMap::default(),
+            roots: Vec::new(),
+            expanded_of: FastMap::default(),
+            branches: Branches::default(),
+            dense: vec![0.0; max_hidden],
+            path: Vec::new(),
+            q_lo: vec![0.0; n_a],
+            q_up: vec![0.0; n_a],
+            vector: Vec::new(),
+            ids: Vec::new(),
+            keys: Vec::new(),
+            touched: Vec::new(),
+            fresh: Vec::new(),
+            stalled: 0,
+            stats: SearchStats::default(),
+        };
+        for (w, b) in model.initial_beliefs() {
+            let (idx, p) = sparse_of(b.probs());
+            let node = search.node_for(b.observed(), &idx, &p);
+            search.roots.push((w, node));
+        }
+        Ok(search)
+    }
+
+    /// The bounds at b0 now: (lower, upper).
+    pub fn bounds(&self) -> (f64, f64) {
+        let mut lo = 0.0;
+        let mut up = 0.0;
+        for &(w, n) in &self.roots {
+            let node = &self.nodes[n as usize];
+            lo += w * node.lo;
+            up += w * node.up;
+        }
+        (lo, up.max(lo))
+    }
+
+    /// The search's counters.
+    pub fn stats(&self) -> SearchStats {
+        SearchStats {
+            nodes: self.nodes.len(),
+            vectors: self.lower.stored(),
+            points: self.upper.total_points(),
+            ..self.stats
+        }
+    }
+
+    fn gap(&self) -> f64 {
+        let (lo, up) = self.bounds();
+        let gap = (up - lo).max(0.0);
+        match self.config.gap {
+            GapMeasure::Absolute => gap,
+            GapMeasure::Relative => {
+                if gap == 0.0 {
+                    0.0
+                } else {
+                    gap / lo.abs()
+                }
+            }
+        }
+    }
+
+    /// The FIB value of a sparse belief of x.
+    fn fib_value(&self, x: usize, idx: &[u32], p: &[f64]) -> f64 {
+        let n_a = self.d.num_actions();
+        let first = self.d.model.states_of(x).start;
+        let mut best = f64::NEG_INFINITY;
+        for a in 0..n_a {
+            let mut v = 0.0;
+            for (&i, &q) in idx.iter().zip(p) {
+                v += q * self.fib[(first + i as usize) * n_a + a];
+            }
+            best = best.max(v);
+        }
+        best
+    }
+
+    /// The node of belief (x, idx, p), made (with its bounds) if it is new.
+    fn node_for(&mut self, x: usize, idx: &[u32], p: &[f64]) -> u32 {
+        let (n, new) = self.find_or_reserve(x, idx, p);
+        if new {
+            let mut dense = std::mem::take(&mut self.dense);
+            self.nodes[n as usize] = self.initial_node(n, &mut dense);
+            self.dense = dense;
+        }
+        n
+    }
+
+    /// The node of belief (x, idx, p), and whether it is new; a new node's bounds are left
+    /// for [`Sarsop::initial_node`].
+    fn find_or_reserve(&mut self, x: usize, idx: &[u32], p: &[f64]) -> (u32, bool) {
+        let mut h = FastHasher::default();
+        h.write_u32(x as u32);
+        for (&i, &q) in idx.iter().zip(p) {
+            h.write_u32(i);
+            h.write_u64((q * (1u64 << 32) as f64).round() as u64);
+        }
+        let key = h.finish();
+        if let Some(&n) = self.dedup.get(&key) {
+            let (nx, ni, np) = self.beliefs.get(n as usize);
+            if nx == x && ni == idx && np.iter().zip(p).all(|(a, b)| (a - b).abs() <= 1e-12) {
+                return (n, false);
+            }
+        }
+        let n = self.nodes.len() as u32;
+        self.beliefs.push(x, idx, p);
+        self.nodes.push(Node {
+            x: x as u32,
+            edges: NONE,
+            lo: f64::NEG_INFINITY,
+            lo_id: 0,
+            lo_checked: 0,
+            lo_removals: 0,
+            up: f64::INFINITY,
+            up_checked: 0,
+            up_epoch: 0,
+        });
+        self.dedup.entry(key).or_insert(n);
+        (n, true)
+    }
+
+    /// Node n with its bounds computed from scratch (it reads the bounds only, so new nodes
+    /// can be computed in parallel). `dense` is zeroed scratch of the largest hidden length.
+    fn initial_node(&self, n: u32, dense: &mut [f64]) -> Node {
+        let (x, idx, p) = self.beliefs.get(n as usize);
+        let lo = self
+            .lower
+            .best_from(x, idx, p, 0)
+            .expect("every observed part has a vector");
+        let fib = self.fib_value(x, idx, p);
+        let saw = self.upper.value_from(x, idx, p, 0, dense);
+        Node {
+            x: x as u32,
+            edges: NONE,
+            lo: lo.1,
+            lo_id: lo.0,
+            lo_checked: self.lower.next_id(x),
+            lo_removals: self.lower.removals(x),
+            up: fib.min(saw).max(lo.1),
+            up_checked: self.upper.next_id(x),
+            up_epoch: self.upper.epoch(x),
+        }
+    }
+
+    /// Computes the bounds of the new nodes `fresh`, in parallel (over fixed chunks, so the
+    /// result never depends on the number of threads) when that is worth it.
+    fn fill_new(&mut self, fresh: &[u32]) {
+        let work: usize = fresh
+            .iter()
+            .map(|&n| {
+                let (x, idx, _) = self.beliefs.get(n as usize);
+                idx.len() * (self.upper.points(x) + self.lower.count(x) + 1)
+            })
+            .sum();
+        if work < PARALLEL_WORK {
+            let mut dense = std::mem::take(&mut self.dense);
+            for &n in fresh {
+                self.nodes[n as usize] = self.initial_node(n, &mut dense);
+            }
+            self.dense = dense;
+            return;
+        }
+        let len = self.dense.len();
+        let this = &*self;
+        let computed: Vec<Node> = fresh
+            .par_chunks(PARALLEL_CHUNK)
+            .flat_map_iter(|chunk| {
+                let mut dense = vec![0.0; len];
+                chunk
+                    .iter()
+                    .map(|&n| this.initial_node(n, &mut dense))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        for (&n, node) in fresh.iter().zip(computed) {
+            self.nodes[n as usize] = node;
+        }
+    }
+
+    /// Brings node n's lower bound up to date with the vectors of its x.
+    fn refresh_lower(&mut self, n: u32) {
+        let node = self.nodes[n as usize];
+        let x = node.x as usize;
+        let removals = self.lower.removals(x);
+        let next = self.lower.next_id(x);
+        if node.lo_removals == removals && node.lo_checked == next {
+            return;
+        }
+        let (_, idx, p) = self.beliefs.get(n as usize);
+        let mut node = node;
+        if node.lo_removals != removals && !self.lower.contains(x, node.lo_id) {
+            let (id, v) = self
+                .lower
+                .best_from(x, idx, p, 0)
+                .expect("every observed part has a vector");
+            node.lo_id = id;
+            node.lo = v;
+        } else if let Some((id, v)) = self.lower.best_from(x, idx, p, node.lo_checked)
+            && v > node.lo
+        {
+            node.lo_id = id;
+            node.lo = v;
+        }
+        node.lo_checked = next;
+        node.lo_removals = removals;
+        self.nodes[n as usize] = node;
+    }
+
+    /// Brings node n's upper bound up to date with the points and corners of its x.
+    fn refresh_upper(&mut self, n: u32) {
+        let node = self.nodes[n as usize];
+        let x = node.x as usize;
+        let epoch = self.upper.epoch(x);
+        let next = self.upper.next_id(x);
+        if node.up_epoch == epoch && node.up_checked == next {
+            return;
+        }
+        let (_, idx, p) = self.beliefs.get(n as usize);
+        let v = if node.up_epoch != epoch && self.upper.corners_lowered_in(x, node.up_epoch, idx) {
+            self.fib_value(x, idx, p)
+                .min(self.upper.value_from(x, idx, p, 0, &mut self.dense))
+        } else {
+            self.upper.corner_value(x, idx, p)
+                + self
+                    .upper
+                    .min_offset_from(x, idx, p, node.up_checked, &mut self.dense, None)
+        };
+        let node = &mut self.nodes[n as usize];
+        node.up = node.up.min(v).max(node.lo);
+        node.up_checked = next;
+        node.up_epoch = epoch;
+    }
+
+    /// Computes node n's outcomes for every action, if not done yet.
+    fn expand(&mut self, n: u32) {
+        if self.nodes[n as usize].edges != NONE {
+            return;
+        }
+        let x = self.nodes[n as usize].x as usize;
+        let (_, idx, p) = self.beliefs.get(n as usize);
+        let (idx, p) = (idx.to_vec(), p.to_vec());
+        let first_edge = self.edges.len() as u32;
+        let mut branches = std::mem::take(&mut self.branches);
+        let mut fresh = std::mem::take(&mut self.fresh);
+        fresh.clear();
+        for a in 0..self.d.num_actions() {
+            branches.compute(&self.d, x, &idx, &p, a);
+            let first = self.children.len() as u32;
+            for o in 0..branches.len() {
+                let ((xn, z), prob, bi, bp) = branches.get(o);
+                let (child, new) = self.find_or_reserve(xn as usize, bi, bp);
+                if new {
+                    fresh.push(child);
+                }
+                self.children.push(Child {
+                    prob,
+                    node: child,
+                    observation: z,
+                });
+            }
+            self.edges.push(Edge {
+                reward: self.d.reward(x, &idx, &p, a),
+                first,
+                len: branches.len() as u32,
+            });
+        }
+        self.fill_new(&fresh);
+        self.fresh = fresh;
+        self.branches = branches;
+        self.nodes[n as usize].edges = first_edge;
+        self.expanded_of.entry(x as u32).or_default().push(n);
+        self.stats.expanded += 1;
+    }
+
+    /// Q̲(b, a) and Q̄(b, a) of every action at expanded node n, into `q_lo` and `q_up`, with
+    /// the children brought up to date.
+    fn q_values(&mut self, n: u32) {
+        let gamma = self.d.model.discount();
+        let first_edge = self.nodes[n as usize].edges as usize;
+        for a in 0..self.d.num_actions() {
+            let e = self.edges[first_edge + a];
+            let (mut lo, mut up) = (0.0, 0.0);
+            for c in e.first..e.first + e.len {
+                let child = self.children[c as usize];
+                self.refresh_lower(child.node);
+                self.refresh_upper(child.node);
+                let cn = &self.nodes[child.node as usize];
+                lo += child.prob * cn.lo;
+                up += child.prob * cn.up;
+            }
+            self.q_lo[a] = e.reward + gamma * lo;
+            self.q_up[a] = e.reward + gamma * up;
+        }
+    }
+
+    /// One trial: sample a path, then back up along it.
+    fn trial(&mut self) {
+        let gamma = self.d.model.discount();
+        let (lo0, up0) = self.bounds();
+        let epsilon = self.config.trial_fraction
+            * (up0 - lo0).max(0.0)
+            * 0.5f64.powi(self.stalled.min(60) as i32);
+        // The virtual root over the initial beliefs: pick the one with the largest weighted
+        // gap, and give it the targets that would move the whole to L0 and L0 + ε.
+        let mut pick = 0;
+        let mut best = f64::NEG_INFINITY;
+        for (i, &(w, r)) in self.roots.iter().enumerate() {
+            let node = &self.nodes[r as usize];
+            let score = w * (node.up - node.lo);
+            if score > best {
+                best = score;
+                pick = i;
+            }
+        }
+        let (w, root) = self.roots[pick];
+        let (mut rest_lo, mut rest_up) = (0.0, 0.0);
+        for (i, &(wj, r)) in self.roots.iter().enumerate() {
+            if i != pick {
+                rest_lo += wj * self.nodes[r as usize].lo;
+                rest_up += wj * self.nodes[r as usize].up;
+            }
+        }
+        let mut target_lo = (lo0 - rest_lo) / w;
+        let mut target_up = (lo0 + epsilon - rest_up) / w;
+        let mut node = root;
+        let mut threshold = epsilon;
+        self.path.clear();
+        for _ in 0..self.config.max_depth {
+            self.expand(node);
+            self.q_values(node);
+            self.refresh_lower(node);
+            self.refresh_upper(node);
+            let q_lo_max = self.q_lo.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let q_up_max = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            // The backed-up upper value is a valid bound at this belief: keep it in the node
+            // (the sawtooth point is added on the way back, for nodes on the path).
+            let n = &mut self.nodes[node as usize];
+            n.up = n.up.min(q_up_max).max(n.lo);
+            let (v_lo, v_up) = (n.lo, n.up);
+            if v_up - v_lo <= self.config.kappa * threshold
+                || (v_up <= target_lo && v_up <= target_up.max(v_lo + threshold))
+            {
+                break;
+            }
+            let l_prime = target_lo.max(q_lo_max);
+            let u_prime = target_up.max(q_lo_max + threshold);
+            let a = first_best(&self.q_up).unwrap_or(0);
+            let e = self.edges[self.nodes[node as usize].edges as usize + a];
+            let next_threshold = threshold / gamma;
+            let mut pick = e.first;
+            let mut best = f64::NEG_INFINITY;
+            for c in e.first..e.first + e.len {
+                let child = self.children[c as usize];
+                let cn = &self.nodes[child.node as usize];
+                let score = child.prob * (cn.up - cn.lo - next_threshold);
+                if score > best {
+                    best = score;
+                    pick = c;
+                }
+            }
+            let (mut lt, mut ut) = ((l_prime - e.reward) / gamma, (u_prime - e.reward) / gamma);
+            for c in e.first..e.first + e.len {
+                if c != pick {
+                    let child = self.children[c as usize];
+                    let cn = &self.nodes[child.node as usize];
+                    lt -= child.prob * cn.lo;
+                    ut -= child.prob * cn.up;
+                }
+            }
+            let chosen = self.children[pick as usize];
+            self.path.push(node);
+            target_lo = lt / chosen.prob;
+            target_up = ut / chosen.prob;
+            node = chosen.node;
+            threshold = next_threshold;
+        }
+        let path = std::mem::take(&mut self.path);
+        self.touched.clear();
+        for &n in path.iter().rev() {
+            self.backup(n);
+        }
+        self.path = path;
+        self.prune_touched();
+        // Vectors and points added deeper down may also tighten the bounds at the roots.
+        for i in 0..self.roots.len() {
+            let r = self.roots[i].1;
+            self.refresh_lower(r);
+            self.refresh_upper(r);
+        }
+        // A trial that improved nothing anywhere would repeat itself forever: halve ε for
+        // the next one until one does improve something.
+        if self.touched.is_empty() {
+            self.stalled += 1;
+        } else {
+            self.stalled = 0;
+        }
+        self.stats.trials += 1;
+    }
+
+    /// Backs both bounds up at expanded node n.
+    fn backup(&mut self, n: u32) {
+        self.q_values(n);
+        self.refresh_lower(n);
+        self.refresh_upper(n);
+        self.stats.backups += 1;
+        let node = self.nodes[n as usize];
+        let x = node.x as usize;
+        // The upper bound: a sawtooth point (or a corner) at b.
+        let q_up_max = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if q_up_max < node.up - 1e-12 * (1.0 + node.up.abs()) {
+            let (_, idx, p) = self.beliefs.get(n as usize);
+            let (idx, p) = (idx.to_vec(), p.to_vec());
+            let value = q_up_max.max(node.lo);
+            self.upper.insert(x, &idx, &p, value);
+            let node = &mut self.nodes[n as usize];
+            node.up = value;
+            self.touched.push(x as u32);
+        }
+        // The lower bound: a new vector for the best action by the lower bound.
+        let a = first_best(&self.q_lo).unwrap_or(0);
+        if self.q_lo[a] > node.lo + 1e-12 * (1.0 + node.lo.abs()) {
+            let e = self.edges[node.edges as usize + a];
+            self.keys.clear();
+            self.ids.clear();
+            for c in e.first..e.first + e.len {
+                let child = self.children[c as usize];
+                let cn = &self.nodes[child.node as usize];
+                self.keys.push((cn.x, child.observation));
+                self.ids.push(cn.lo_id);
+            }
+            let mut vector = std::mem::take(&mut self.vector);
+            self.lower
+                .backup_vector(&self.d, x, a, &self.keys, &self.ids, &mut vector);
+            let (_, idx, p) = self.beliefs.get(n as usize);
+            let value = sparse_dot(idx, p, &vector);
+            if value > node.lo
+                && let Some(id) = self.lower.insert(x, a, &vector)
+            {
+                let node = &mut self.nodes[n as usize];
+                node.lo = value;
+                node.lo_id = id;
+                node.up = node.up.max(value);
+                self.touched.push(x as u32);
+            }
+            self.vector = vector;
+        }
+        // Keep the node's removal count current: its own vector is the newest.
+        let removals = self.lower.removals(x);
+        self.nodes[n as usize].lo_removals = removals;
+    }
+
+    /// Prunes the vectors and points of the observed parts the last backups touched, where
+    /// they have grown enough.
+    fn prune_touched(&mut self) {
+        let mut touched = std::mem::take(&mut self.touched);
+        touched.sort_unstable();
+        touched.dedup();
+        for &x in &touched {
+            let x = x as usize;
+            if self
+                .lower
+                .wants_pruning(x, self.config.prune_growth, PRUNE_FLOOR)
+            {
+                let nodes = self
+                    .expanded_of
+                    .get(&(x as u32))
+                    .cloned()
+                    .unwrap_or_default();
+                let mut keep: Vec<VectorId> = Vec::with_capacity(nodes.len());
+                for &n in &nodes {
+                    self.refresh_lower(n);
+                    keep.push(self.nodes[n as usize].lo_id);
+                }
+                keep.sort_unstable();
+                keep.dedup();
+                self.lower.retain(x, |id| keep.binary_search(&id).is_ok());
+            }
+            if self
+                .upper
+                .wants_pruning(x, self.config.prune_growth, PRUNE_FLOOR)
+            {
+                self.upper.prune(x, 1e-12, &mut self.dense);
+            }
+        }
+        self.touched = touched;
+    }
+}
+
+impl Solver for Sarsop<'_> {
+    type Output = AlphaVectorPolicy;
+
+    fn name(&self) -> &'static str {
+        "sarsop"
+    }
+
+    fn parameters(&self) -> SolverParameters {
+        SolverParameters::Sarsop(self.config.clone())
+    }
+
+    fn step(&mut self) -> f64 {
+        self.trial();
+        self.gap()
+    }
+
+    fn finish(self) -> Solution<AlphaVectorPolicy> {
+        let (lo, up) = self.bounds();
+        let policy = AlphaVectorPolicy::new(self.lower.to_alpha_vectors(self.d.model));
+        let mut solution = Solution::new(policy, lo);
+        solution.lower_b0 = Some(lo);
+        solution.upper_b0 = Some(up);
+        solution
+    }
+
+    fn bounds_b0(&self) -> Option<(f64, f64)> {
+        Some(self.bounds())
+    }
+}
+
+/// Solves `model` by the heuristic search. The clock of the report and of the time limit
+/// starts before the starting bounds are computed.
+pub fn solve_sarsop(
+    model: &Momdp,
+    config: SarsopConfig,
+    termination: &Termination,
+    observer: impl FnMut(&Progress),
+) -> Result<Solved<AlphaVectorPolicy>, SolverError> {
+    let started = Instant::now();
+    let solver = Sarsop::new(model, config)?;
+    Ok(run_since(started, solver, termination, observer))
+}
