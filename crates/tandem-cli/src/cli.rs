@@ -57,7 +57,7 @@ pub enum Command {
 pub struct ModelArgs {
     /// An embedded scenario, a scenario TOML file or a .pomdp file [default: paper].
     pub model: Option<String>,
-    /// The most memory a model or belief grid may take, e.g. 500M or 16G.
+    /// The most memory a model or belief grid may take (and pbvi, perseus or sarsop may grow to before stopping), e.g. 500M or 16G.
     #[arg(long, value_name = "SIZE", value_parser = parse_bytes, default_value = "8G")]
     pub max_memory: u64,
 }

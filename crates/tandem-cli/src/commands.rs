@@ -148,6 +148,7 @@ fn termination_name(t: &TerminationReason) -> &'static str {
         TerminationReason::IterationLimit => "iteration-limit",
         TerminationReason::TimeLimit => "time-limit",
         TerminationReason::Interrupted => "interrupted",
+        TerminationReason::MemoryLimit => "memory-limit",
     }
 }
 

@@ -279,6 +279,9 @@ impl SolveConfig {
         if let Some(n) = max_iterations {
             termination = termination.max_iterations(n);
         }
+        // The solvers whose structures grow with every iteration stop at the same limit
+        // that refuses models and grids too large to build.
+        termination = termination.memory_limit(usize::try_from(max_bytes).unwrap_or(usize::MAX));
         Ok(SolveConfig {
             solver,
             resolution,

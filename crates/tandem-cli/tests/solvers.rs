@@ -237,3 +237,45 @@ fn exact_refuses_a_large_model_clearly() {
         r.stderr
     );
 }
+
+#[test]
+fn max_memory_stops_a_growing_search_with_its_policy_written() {
+    let dir = scratch();
+    let policy = dir.join("paper.policy");
+    let report = json(&[
+        "solve",
+        "paper",
+        "--solver",
+        "sarsop",
+        "--target-gap",
+        "0",
+        "--max-memory",
+        "150M",
+        "--time-limit",
+        "60",
+        "--json",
+        "-o",
+        s(&policy),
+    ]);
+    assert_eq!(report["termination"], "memory-limit");
+    let (lo, up) = (
+        report["lower_b0"].as_f64().unwrap(),
+        report["upper_b0"].as_f64().unwrap(),
+    );
+    assert!(lo < up, "{lo} {up}");
+    let sim = json(&[
+        "simulate",
+        "paper",
+        "--policy",
+        s(&policy),
+        "--human",
+        "model",
+        "--episodes",
+        "4",
+        "--seed",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(sim["solver"], "sarsop", "{sim}");
+    assert_eq!(sim["episodes"], 4, "{sim}");
+}

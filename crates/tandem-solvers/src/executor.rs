@@ -39,6 +39,14 @@ pub trait Solver {
     fn bounds_b0(&self) -> Option<(f64, f64)> {
         None
     }
+
+    /// The bytes the solver's growing structures (belief trees, point sets, vector sets)
+    /// hold now, for solvers whose memory grows with every iteration; [`run`] stops with
+    /// [`TerminationReason::MemoryLimit`] once it reaches [`Termination::memory_limit`].
+    /// Solvers of fixed size return `None`: their size is checked before they are built.
+    fn memory_bytes(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// What a solver hands back when the loop stops.
@@ -137,6 +145,7 @@ pub struct Termination {
     residual_target: f64,
     max_iterations: Option<u64>,
     time_limit: Option<Duration>,
+    memory_limit: Option<usize>,
     interrupt: Option<Arc<AtomicBool>>,
 }
 
@@ -154,6 +163,7 @@ impl Termination {
             residual_target,
             max_iterations: None,
             time_limit: None,
+            memory_limit: None,
             interrupt: None,
         })
     }
@@ -168,6 +178,18 @@ impl Termination {
     pub fn time_limit(mut self, limit: Duration) -> Self {
         self.time_limit = Some(limit);
         self
+    }
+
+    /// Also stops once a growing solver's structures hold `bytes` or more (see
+    /// [`Solver::memory_bytes`]; checked between iterations), keeping what it has.
+    pub fn memory_limit(mut self, bytes: usize) -> Self {
+        self.memory_limit = Some(bytes);
+        self
+    }
+
+    /// The memory limit, if any.
+    pub fn memory_limit_bytes(&self) -> Option<usize> {
+        self.memory_limit
     }
 
     /// Also stops once `flag` is set (checked between iterations), e.g. by a Ctrl-C
@@ -205,6 +227,8 @@ pub enum TerminationReason {
     TimeLimit,
     /// The interrupt flag was set.
     Interrupted,
+    /// A growing solver's structures reached the memory limit.
+    MemoryLimit,
 }
 
 impl std::fmt::Display for TerminationReason {
@@ -214,6 +238,7 @@ impl std::fmt::Display for TerminationReason {
             TerminationReason::IterationLimit => "iteration limit reached",
             TerminationReason::TimeLimit => "time limit reached",
             TerminationReason::Interrupted => "interrupted",
+            TerminationReason::MemoryLimit => "memory limit reached",
         })
     }
 }
@@ -290,7 +315,7 @@ pub fn run<S: Solver>(
 /// say) counts against the time limit and in the report.
 ///
 /// Checks, before each iteration, in this order: the interrupt flag, the iteration cap, the
-/// time limit; after each iteration, the residual target. So an interrupt set before the
+/// time limit, the memory limit; after each iteration, the residual target. So an interrupt set before the
 /// first iteration stops at once, with the solver's initial policy.
 pub fn run_since<S: Solver>(
     started: Instant,
@@ -321,6 +346,11 @@ pub fn run_since<S: Solver>(
             .is_some_and(|limit| started.elapsed() >= limit)
         {
             break TerminationReason::TimeLimit;
+        }
+        if let (Some(limit), Some(bytes)) = (termination.memory_limit, solver.memory_bytes())
+            && bytes >= limit
+        {
+            break TerminationReason::MemoryLimit;
         }
         residual = solver.step();
         iterations += 1;

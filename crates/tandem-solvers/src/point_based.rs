@@ -13,6 +13,9 @@
 //! step's residual is the largest change of the value at a belief point (including points
 //! that joined in that step).
 
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -21,7 +24,9 @@ use tandem_pomdp::{AlphaVectorPolicy, Momdp, first_best, sample_weighted, unifor
 use crate::bounds::{BlindPolicy, START_MAX_SWEEPS, start_sweep};
 use crate::dynamics::{BeliefArena, Branches, Dynamics, l1_distance, sparse_dot, sparse_of};
 use crate::error::{SolverError, check_discounted};
-use crate::executor::{Progress, Solution, Solved, Solver, SolverParameters, Termination, run};
+use crate::executor::{
+    Progress, Solution, Solved, Solver, SolverParameters, Termination, run, run_since,
+};
 use crate::vectors::{LowerBound, VectorId};
 
 /// Two beliefs of the same x closer than this (in L1) count as the same point.
@@ -308,6 +313,18 @@ impl<'m> PointBased<'m> {
         true
     }
 
+    fn heap_bytes(&self) -> usize {
+        use crate::dynamics::vec_bytes;
+        let pts = &self.points;
+        pts.beliefs.heap_bytes()
+            + vec_bytes(&pts.edges)
+            + vec_bytes(&pts.keys)
+            + vec_bytes(&pts.probs)
+            + pts.posteriors.heap_bytes()
+            + pts.by_x.values().map(|v| vec_bytes(v) + 48).sum::<usize>()
+            + self.lower.heap_bytes()
+    }
+
     fn finish(self) -> Solution<AlphaVectorPolicy> {
         let value_b0 = self.value_b0();
         let policy = AlphaVectorPolicy::new(self.lower.to_alpha_vectors(self.dynamics.model));
@@ -473,6 +490,10 @@ impl Solver for Pbvi<'_> {
     fn bounds_b0(&self) -> Option<(f64, f64)> {
         Some((self.core.value_b0(), f64::INFINITY))
     }
+
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(self.core.heap_bytes())
+    }
 }
 
 /// Solves `model` by PBVI.
@@ -504,6 +525,19 @@ impl<'m> Perseus<'m> {
     /// Perseus on `model`, collecting its belief set now; refuses a model whose discount is
     /// not below 1, or a configuration without points or walk length.
     pub fn new(model: &'m Momdp, config: PerseusConfig) -> Result<Self, SolverError> {
+        Self::new_within(model, config, &Termination::new(0.0)?, Instant::now())
+    }
+
+    /// Like [`Perseus::new`], but collecting stops early, keeping the points collected so
+    /// far, once `termination`'s interrupt flag is set, its time limit (counted from
+    /// `started`) has passed or its memory limit is reached: collecting a large set takes
+    /// time and memory, and [`run_since`] then stops at once for the same reason.
+    pub fn new_within(
+        model: &'m Momdp,
+        config: PerseusConfig,
+        termination: &Termination,
+        started: Instant,
+    ) -> Result<Self, SolverError> {
         if config.points == 0 || config.walk_length == 0 {
             return Err(SolverError::InvalidParameter {
                 name: if config.points == 0 {
@@ -519,7 +553,7 @@ impl<'m> Perseus<'m> {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             config,
         };
-        perseus.collect();
+        perseus.collect(termination, started);
         Ok(perseus)
     }
 
@@ -528,7 +562,19 @@ impl<'m> Perseus<'m> {
         self.core.points.len()
     }
 
-    fn collect(&mut self) {
+    fn collect(&mut self, termination: &Termination, started: Instant) {
+        let stop = |core: &PointBased<'_>| {
+            termination
+                .interrupt_flag()
+                .is_some_and(|f| f.load(Ordering::Relaxed))
+                || termination
+                    .time_limit_duration()
+                    .is_some_and(|limit| started.elapsed() >= limit)
+                || termination
+                    .memory_limit_bytes()
+                    .is_some_and(|limit| core.heap_bytes() >= limit)
+        };
+        let mut steps = 0u64;
         let n_a = self.core.dynamics.num_actions();
         let starts: Vec<(f64, usize)> = self.core.initial.clone();
         let weights: Vec<f64> = starts.iter().map(|&(w, _)| w).collect();
@@ -542,6 +588,10 @@ impl<'m> Perseus<'m> {
                     break;
                 }
                 budget -= 1;
+                steps += 1;
+                if steps.is_multiple_of(256) && stop(&self.core) {
+                    return;
+                }
                 let a = uniform_index(&mut self.rng, n_a);
                 let o = self.core.sample_outcome(k, a, &mut self.rng);
                 let (x, idx, p) = self.core.points.posteriors.get(o);
@@ -633,6 +683,10 @@ impl Solver for Perseus<'_> {
     fn bounds_b0(&self) -> Option<(f64, f64)> {
         Some((self.core.value_b0(), f64::INFINITY))
     }
+
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(self.core.heap_bytes())
+    }
 }
 
 /// Solves `model` by Perseus.
@@ -642,5 +696,7 @@ pub fn solve_perseus(
     termination: &Termination,
     observer: impl FnMut(&Progress),
 ) -> Result<Solved<AlphaVectorPolicy>, SolverError> {
-    Ok(run(Perseus::new(model, config)?, termination, observer))
+    let started = Instant::now();
+    let solver = Perseus::new_within(model, config, termination, started)?;
+    Ok(run_since(started, solver, termination, observer))
 }

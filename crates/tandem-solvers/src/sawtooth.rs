@@ -49,6 +49,20 @@ struct PointSet {
 }
 
 impl PointSet {
+    fn heap_bytes(&self) -> usize {
+        use crate::dynamics::vec_bytes;
+        vec_bytes(&self.ids)
+            + vec_bytes(&self.start)
+            + vec_bytes(&self.idx)
+            + vec_bytes(&self.p)
+            + vec_bytes(&self.value)
+            + vec_bytes(&self.offset)
+            + vec_bytes(&self.buckets)
+            + self.buckets.iter().map(vec_bytes).sum::<usize>()
+            + vec_bytes(&self.key)
+            + vec_bytes(&self.inv)
+    }
+
     fn new(len: usize) -> Self {
         PointSet {
             start: vec![0],
@@ -164,6 +178,15 @@ pub struct Sawtooth {
 }
 
 impl Sawtooth {
+    /// The heap bytes of the points stored (the corners are fixed).
+    pub fn heap_bytes(&self) -> usize {
+        use crate::dynamics::vec_bytes;
+        vec_bytes(&self.lowered)
+            + self.lowered.iter().map(vec_bytes).sum::<usize>()
+            + vec_bytes(&self.sets)
+            + self.sets.iter().map(PointSet::heap_bytes).sum::<usize>()
+    }
+
     /// A bound with these corner values (one per state of `model`) and no point.
     ///
     /// # Panics

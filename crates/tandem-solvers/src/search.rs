@@ -35,7 +35,7 @@ use tandem_pomdp::hash::{FastHasher, FastMap};
 use tandem_pomdp::{AlphaVectorPolicy, Momdp, first_best};
 
 use crate::bounds::{BlindPolicy, FastInformedBound, START_MAX_SWEEPS, start_sweep};
-use crate::dynamics::{BeliefArena, Branches, Dynamics, sparse_dot, sparse_of};
+use crate::dynamics::{BeliefArena, Branches, Dynamics, MemoryGauge, sparse_dot, sparse_of};
 use crate::error::{SolverError, check_discounted};
 use crate::executor::{
     Progress, Solution, Solved, Solver, SolverParameters, Termination, run_since,
@@ -173,6 +173,7 @@ pub struct Sarsop<'m> {
     /// Consecutive trials that improved no bound anywhere; each halves ε for the next.
     stalled: u32,
     stats: SearchStats,
+    memory: MemoryGauge,
 }
 
 impl<'m> Sarsop<'m> {
@@ -237,6 +238,7 @@ impl<'m> Sarsop<'m> {
             fresh: Vec::new(),
             stalled: 0,
             stats: SearchStats::default(),
+            memory: MemoryGauge::default(),
         };
         for (w, b) in model.initial_beliefs() {
             let (idx, p) = sparse_of(b.probs());
@@ -736,6 +738,21 @@ impl Solver for Sarsop<'_> {
 
     fn bounds_b0(&self) -> Option<(f64, f64)> {
         Some(self.bounds())
+    }
+
+    fn memory_bytes(&self) -> Option<usize> {
+        use crate::dynamics::{map_bytes, vec_bytes};
+        Some(self.memory.read(|| {
+            vec_bytes(&self.nodes)
+                + self.beliefs.heap_bytes()
+                + vec_bytes(&self.edges)
+                + vec_bytes(&self.children)
+                + map_bytes(&self.dedup)
+                + map_bytes(&self.expanded_of)
+                + self.expanded_of.values().map(vec_bytes).sum::<usize>()
+                + self.lower.heap_bytes()
+                + self.upper.heap_bytes()
+        }))
     }
 }
 

@@ -59,6 +59,16 @@ impl VectorSet {
         self.ids.len() - self.dead_count
     }
 
+    fn heap_bytes(&self) -> usize {
+        use crate::dynamics::vec_bytes;
+        vec_bytes(&self.ids)
+            + vec_bytes(&self.actions)
+            + vec_bytes(&self.values)
+            + vec_bytes(&self.sums)
+            + vec_bytes(&self.dead)
+            + vec_bytes(&self.blocks)
+    }
+
     fn vector(&self, k: usize) -> &[f64] {
         &self.values[k * self.len..(k + 1) * self.len]
     }
@@ -215,6 +225,12 @@ pub(crate) struct LowerBound {
 }
 
 impl LowerBound {
+    /// The heap bytes of the sets of their own (the blind table is fixed and shared).
+    pub fn heap_bytes(&self) -> usize {
+        crate::dynamics::vec_bytes(&self.sets)
+            + self.sets.iter().map(VectorSet::heap_bytes).sum::<usize>()
+    }
+
     /// The blind bound from a table indexed `s * actions + a`.
     pub fn new(model: &Momdp, table: &[f64]) -> Self {
         let (n_s, n_a) = (model.num_states(), model.num_actions());

@@ -68,3 +68,55 @@ fn empty_belief_sets_are_refused() {
     let err = solve_perseus(&model, config, &target(), |_| {}).unwrap_err();
     assert!(err.to_string().starts_with("invalid walk length"), "{err}");
 }
+
+#[test]
+fn a_memory_limit_stops_pbvi_and_cuts_perseus_collection_short() {
+    let model = common::random_sparse(3, 400, 4, 6, 0.95);
+    let limit = 1 << 20;
+    let term = Termination::new(0.0).unwrap().memory_limit(limit);
+    let pbvi = solve_pbvi(&model, PbviConfig::new(1_000_000, 1), &term, |_| {}).unwrap();
+    assert_eq!(pbvi.report.termination, TerminationReason::MemoryLimit);
+    assert!(pbvi.report.iterations > 0);
+    // Perseus collects its points before the first iteration: the limit stops the
+    // collection, and then the loop, before any backup; the blind policy remains.
+    let perseus = solve_perseus(&model, PerseusConfig::new(10_000_000, 1), &term, |_| {}).unwrap();
+    assert_eq!(perseus.report.termination, TerminationReason::MemoryLimit);
+    assert_eq!(perseus.report.iterations, 0);
+    let blind = solve_perseus(
+        &model,
+        PerseusConfig::new(1, 1),
+        &target().max_iterations(0),
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(perseus.report.lower_b0, blind.report.lower_b0);
+}
+
+#[test]
+fn an_interrupt_or_a_time_limit_cuts_perseus_collection_short() {
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicBool;
+    use std::time::{Duration, Instant};
+    let model = common::random_sparse(3, 400, 4, 6, 0.95);
+    let set = Arc::new(AtomicBool::new(true));
+    let interrupted = Termination::new(0.0).unwrap().interrupt(set);
+    let solved = solve_perseus(
+        &model,
+        PerseusConfig::new(10_000_000, 1),
+        &interrupted,
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(solved.report.termination, TerminationReason::Interrupted);
+    let started = Instant::now();
+    let timed = Termination::new(0.0)
+        .unwrap()
+        .time_limit(Duration::from_millis(200));
+    let solved = solve_perseus(&model, PerseusConfig::new(10_000_000, 1), &timed, |_| {}).unwrap();
+    assert_eq!(solved.report.termination, TerminationReason::TimeLimit);
+    assert!(
+        started.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        started.elapsed()
+    );
+}

@@ -228,3 +228,30 @@ fn bad_settings_are_refused_with_their_name() {
     let err = solve_sarsop(&model, config, &Termination::new(1e-3).unwrap(), |_| {}).unwrap_err();
     assert_eq!(err.to_string(), "invalid trial fraction: 0 is out of range");
 }
+
+#[test]
+fn a_memory_limit_stops_the_search_with_valid_bounds_once_its_tree_reaches_it() {
+    let model = random_sparse(9, 1000, 4, 5, 0.99);
+    let limit = 4 << 20;
+    let mut seen_lower = f64::NEG_INFINITY;
+    let term = Termination::new(0.0).unwrap().memory_limit(limit);
+    let solved = solve_sarsop(&model, absolute(), &term, |p: &Progress| {
+        seen_lower = seen_lower.max(p.lower_b0.unwrap());
+    })
+    .unwrap();
+    let r = &solved.report;
+    assert_eq!(r.termination, TerminationReason::MemoryLimit);
+    assert!(r.iterations > 0);
+    assert!(r.lower_b0.unwrap() <= r.upper_b0.unwrap());
+    assert_eq!(r.lower_b0.unwrap(), seen_lower);
+    // A larger limit lets the same (deterministic) search run longer.
+    let term = Termination::new(0.0).unwrap().memory_limit(4 * limit);
+    let longer = solve_sarsop(&model, absolute(), &term, |_| {}).unwrap();
+    assert_eq!(longer.report.termination, TerminationReason::MemoryLimit);
+    assert!(
+        longer.report.iterations > r.iterations,
+        "{} vs {}",
+        longer.report.iterations,
+        r.iterations
+    );
+}
