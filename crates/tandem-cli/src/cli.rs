@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use tandem_humans::HumanKind;
 
 use crate::load::parse_bytes;
+use crate::progress::ProgressMode;
 use crate::solve::{SolverName, TargetGap};
 
 /// A robot that shares a mission with a human, but not a plan: model it as a POMDP over the
@@ -25,6 +26,17 @@ pub struct Cli {
     /// The command.
     #[command(subcommand)]
     pub command: Command,
+    /// Progress on stderr: auto (bars on a terminal only), plain (log lines, at most one a
+    /// second) or none.
+    #[arg(
+        long,
+        global = true,
+        value_enum,
+        value_name = "MODE",
+        default_value = "auto",
+        hide_possible_values = true
+    )]
+    pub progress: ProgressMode,
 }
 
 /// The subcommands.

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use serde_json::{Value, json};
 use tandem_humans::HumanKind;
 use tandem_model::Scenario;
@@ -22,8 +22,9 @@ use crate::cli::{
     Command, ExportArgs, InfoArgs, ModelArgs, RunArgs, SimulateArgs, SolveArgs, WatchArgs,
 };
 use crate::load::{Limits, Model, human_bytes, load_model, load_policy, save_policy, write_atomic};
+use crate::progress::{episodes_bar, spinner};
 use crate::render;
-use crate::solve::{SolveConfig, SolverName, solve, spinner};
+use crate::solve::{SolveConfig, SolverName, solve};
 
 /// Runs a subcommand.
 pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
@@ -205,6 +206,7 @@ fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode
         args.model.max_memory,
         Arc::clone(&interrupt),
     )?;
+    crate::keep_results_on_interrupt();
     let bar = spinner(&format!("solving {} with {}", model.label(), config.solver));
     let (report, file) = with_threads(args.threads, || solve(&model, &config, &bar))??;
     bar.finish_and_clear();
@@ -247,9 +249,9 @@ fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode
             format!("{} ({})", args.output.display(), human_bytes(bytes)),
         ));
         print!("{}", render::pairs(&rows));
-        if interrupted {
-            eprintln!("interrupted: wrote the best policy so far");
-        }
+    }
+    if interrupted {
+        eprintln!("interrupted: wrote the best policy so far");
     }
     Ok(if interrupted {
         ExitCode::from(130)
@@ -330,17 +332,6 @@ fn batch(
     Ok(result)
 }
 
-fn episodes_bar(n: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(n);
-    bar.set_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} episodes {elapsed}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_prefix(what.to_string());
-    bar
-}
-
 fn stat_json(s: &Stat) -> Value {
     json!({ "mean": s.mean, "std": s.std, "ci95": s.ci95 })
 }
@@ -366,6 +357,7 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
         seed: args.seed,
         horizon,
     };
+    crate::keep_results_on_interrupt();
     let bar = episodes_bar(args.episodes, "simulating");
     let result = with_threads(args.threads, || {
         batch(&model, &policy, human, config, &bar, &interrupt)
@@ -443,6 +435,7 @@ fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     };
     let mut rows = Vec::new();
     let mut records = Vec::new();
+    crate::keep_results_on_interrupt();
     for solver in SolverName::ALL {
         if solver == SolverName::Mmdp && model.domain().is_none() {
             eprintln!(

@@ -9,6 +9,7 @@
 mod cli;
 mod commands;
 mod load;
+mod progress;
 mod render;
 mod solve;
 
@@ -43,6 +44,7 @@ fn main() -> ExitCode {
             return ExitCode::from(code.clamp(0, 255) as u8);
         }
     };
+    progress::set_mode(cli.progress);
     let interrupt = Arc::new(AtomicBool::new(false));
     install_interrupt(Arc::clone(&interrupt));
     match commands::run(cli.command, interrupt) {
@@ -75,10 +77,24 @@ fn chain(e: &anyhow::Error) -> String {
     parts.join(": ")
 }
 
-/// The first Ctrl-C sets the flag (solvers and batches stop and keep what they have); a
-/// second one exits at once.
+/// Set once a command has started work whose results a Ctrl-C keeps (a solve, a batch of
+/// episodes); until then (reading files, building a model) there is nothing to keep.
+static KEEPING: AtomicBool = AtomicBool::new(false);
+
+/// From now on, Ctrl-C stops the work and keeps its results instead of exiting at once.
+pub fn keep_results_on_interrupt() {
+    KEEPING.store(true, Ordering::SeqCst);
+}
+
+/// Before [`keep_results_on_interrupt`], Ctrl-C exits at once (130) with nothing written.
+/// After it, the first Ctrl-C sets the flag (solvers and batches stop and keep what they
+/// have); a second one exits at once.
 fn install_interrupt(flag: Arc<AtomicBool>) {
     let _ = ctrlc::set_handler(move || {
+        if !KEEPING.load(Ordering::SeqCst) {
+            eprintln!("\ninterrupted before any result: exiting, nothing written");
+            std::process::exit(130);
+        }
         if flag.swap(true, Ordering::SeqCst) {
             eprintln!("\ninterrupted twice: exiting now");
             std::process::exit(130);

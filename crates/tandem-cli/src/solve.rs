@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use anyhow::{Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use tandem_solvers::policy_file::{AlphaVectorTable, PolicyFile, PolicyPayload};
 use tandem_solvers::{
     BeliefMdpConfig, ExactConfig, GapMeasure, PbviConfig, PerseusConfig, PomcpConfig, Progress,
@@ -300,17 +300,6 @@ impl SolveConfig {
             },
         })
     }
-}
-
-/// A progress spinner on stderr (hidden when stderr is not a terminal).
-pub fn spinner(prefix: &str) -> ProgressBar {
-    let bar = ProgressBar::new_spinner();
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} {prefix} {msg}").expect("a valid template"),
-    );
-    bar.set_prefix(prefix.to_string());
-    bar.enable_steady_tick(Duration::from_millis(120));
-    bar
 }
 
 fn observer(bar: &ProgressBar) -> impl FnMut(&Progress) + '_ {

@@ -279,3 +279,43 @@ fn max_memory_stops_a_growing_search_with_its_policy_written() {
     assert_eq!(sim["solver"], "sarsop", "{sim}");
     assert_eq!(sim["episodes"], 4, "{sim}");
 }
+
+#[test]
+fn plain_progress_prints_log_lines_and_none_prints_nothing() {
+    let dir = scratch();
+    let policy = dir.join("p.policy");
+    let plain = tandem(&[
+        "--progress",
+        "plain",
+        "solve",
+        "paper",
+        "--solver",
+        "qmdp",
+        "-o",
+        s(&policy),
+    ]);
+    assert_eq!(plain.code, 0, "{}", plain.stderr);
+    assert_eq!(
+        plain.stderr.lines().next(),
+        Some("solving paper with qmdp"),
+        "{}",
+        plain.stderr
+    );
+    assert!(!plain.stderr.contains('\r') && !plain.stderr.contains('\x1b'));
+    let none = tandem(&[
+        "simulate",
+        "paper",
+        "--policy",
+        s(&policy),
+        "--human",
+        "random",
+        "--episodes",
+        "50",
+        "--seed",
+        "1",
+        "--progress",
+        "none",
+    ]);
+    assert_eq!(none.code, 0, "{}", none.stderr);
+    assert_eq!(none.stderr, "");
+}

@@ -198,9 +198,17 @@ impl<'m> FastInformedBound<'m> {
     /// Sweeps until the residual is at most `target` (or `max_sweeps` sweeps), then raises
     /// every entry by the margin of the last residual, so that the table is a guaranteed
     /// upper bound. Returns the table and that margin.
-    pub(crate) fn converged_upper(mut self, target: f64, max_sweeps: u64) -> (Vec<f64>, f64) {
+    ///
+    /// After the first sweep, `stop` is asked before each further one: the margin keeps the
+    /// result an upper bound at whatever residual it stops.
+    pub(crate) fn converged_upper(
+        mut self,
+        target: f64,
+        max_sweeps: u64,
+        stop: &dyn Fn() -> bool,
+    ) -> (Vec<f64>, f64) {
         let mut sweeps = 0;
-        while self.residual > target && sweeps < max_sweeps {
+        while self.residual > target && sweeps < max_sweeps && !(sweeps > 0 && stop()) {
             self.sweep_once();
             sweeps += 1;
         }
@@ -304,9 +312,17 @@ impl<'m> BlindPolicy<'m> {
     /// Sweeps until the residual is at most `target` (or `max_sweeps` sweeps), then lowers
     /// every entry by the margin of the last residual, so that the table is a guaranteed
     /// lower bound. Returns the table (`s * actions + a`).
-    pub(crate) fn converged_lower(mut self, target: f64, max_sweeps: u64) -> Vec<f64> {
+    ///
+    /// After the first sweep, `stop` is asked before each further one: the margin keeps the
+    /// result a lower bound at whatever residual it stops.
+    pub(crate) fn converged_lower(
+        mut self,
+        target: f64,
+        max_sweeps: u64,
+        stop: &dyn Fn() -> bool,
+    ) -> Vec<f64> {
         let mut sweeps = 0;
-        while self.residual > target && sweeps < max_sweeps {
+        while self.residual > target && sweeps < max_sweeps && !(sweeps > 0 && stop()) {
             self.sweep_once();
             sweeps += 1;
         }

@@ -40,6 +40,10 @@ use crate::sweep::Sweep;
 
 /// The most states a model may have for exact value iteration.
 pub const EXACT_MAX_STATES: usize = 64;
+/// The most bytes one cross-sum of exact value iteration may take unless
+/// [`IncrementalPruning::with_memory_limit`] or [`Termination::memory_limit`] says otherwise.
+pub const EXACT_DEFAULT_MEMORY: usize = 2 << 30;
+
 /// The most hidden values an observed part may have (the dimension of its simplex).
 pub const EXACT_MAX_HIDDEN: usize = 16;
 /// The most actions.
@@ -92,6 +96,10 @@ pub struct IncrementalPruning<'m> {
     pruning_loss: f64,
     deadline: Option<Instant>,
     interrupt: Option<Arc<AtomicBool>>,
+    /// The most bytes one cross-sum may take before the iteration is abandoned.
+    memory_limit: usize,
+    /// Set when an iteration was abandoned for want of memory: the run cannot go on.
+    exhausted: bool,
 }
 
 impl<'m> IncrementalPruning<'m> {
@@ -150,8 +158,11 @@ impl<'m> IncrementalPruning<'m> {
                 outcomes.push(keys);
             }
         }
-        let table = BlindPolicy::new(model, Sweep::GaussSeidel)?
-            .converged_lower(start_residual(model), START_MAX_SWEEPS);
+        let table = BlindPolicy::new(model, Sweep::GaussSeidel)?.converged_lower(
+            start_residual(model),
+            START_MAX_SWEEPS,
+            &|| false,
+        );
         let (lo, hi) = model.reward_range();
         let scale = (lo.abs().max(hi.abs()) / (1.0 - model.discount())).max(1.0);
         let tolerance = config.tolerance * scale;
@@ -180,6 +191,8 @@ impl<'m> IncrementalPruning<'m> {
             pruning_loss,
             deadline: None,
             interrupt: None,
+            memory_limit: EXACT_DEFAULT_MEMORY,
+            exhausted: false,
         })
     }
 
@@ -193,6 +206,22 @@ impl<'m> IncrementalPruning<'m> {
         self.deadline = limit.map(|l| started + l);
         self.interrupt = flag;
         self
+    }
+
+    /// Abandons an iteration whose cross-sum would take more than `bytes` (default
+    /// [`EXACT_DEFAULT_MEMORY`]); the run then stops with
+    /// [`crate::TerminationReason::MemoryLimit`], keeping the previous iterate.
+    pub fn with_memory_limit(mut self, bytes: usize) -> Self {
+        self.memory_limit = bytes;
+        self
+    }
+
+    fn set_bytes(&self) -> usize {
+        self.sets
+            .iter()
+            .flatten()
+            .map(|alpha| std::mem::size_of::<Alpha>() + alpha.values.capacity() * 8)
+            .sum()
     }
 
     /// The number of vectors of observed part x.
@@ -231,8 +260,9 @@ impl<'m> IncrementalPruning<'m> {
             .sum()
     }
 
-    /// The new set of x, or `None` when the budget ran out.
-    fn backup_x(&self, x: usize) -> Option<Vec<Alpha>> {
+    /// The new set of x, or `None` when the budget ran out (setting `exhausted` when it was
+    /// memory).
+    fn backup_x(&mut self, x: usize) -> Option<Vec<Alpha>> {
         let model = self.d.model;
         let n_a = model.num_actions();
         let gamma = model.discount();
@@ -269,7 +299,16 @@ impl<'m> IncrementalPruning<'m> {
                     })
                     .collect();
                 let projections = prune(projections, tol, &|| self.out_of_budget())?;
-                let mut sum = Vec::with_capacity(acc.len() * projections.len());
+                let count = acc.len() * projections.len();
+                let bytes = count * (std::mem::size_of::<Alpha>() + states.len() * 8);
+                if bytes > self.memory_limit {
+                    self.exhausted = true;
+                    return None;
+                }
+                if self.out_of_budget() {
+                    return None;
+                }
+                let mut sum = Vec::with_capacity(count);
                 for u in &acc {
                     for w in &projections {
                         sum.push(Alpha {
@@ -308,7 +347,13 @@ impl Solver for IncrementalPruning<'_> {
         let mut residual = 0.0f64;
         for (x, set) in new.iter().enumerate() {
             for alpha in set {
-                residual = residual.max(advantage(alpha, &self.sets[x]));
+                if self.out_of_budget() {
+                    return self.residual;
+                }
+                match advantage(alpha, &self.sets[x], &|| self.out_of_budget()) {
+                    Ok(a) => residual = residual.max(a),
+                    Err(Abandoned) => return self.residual,
+                }
             }
         }
         self.sets = new;
@@ -333,6 +378,14 @@ impl Solver for IncrementalPruning<'_> {
         solution
     }
 
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(if self.exhausted {
+            usize::MAX
+        } else {
+            self.set_bytes()
+        })
+    }
+
     fn bounds_b0(&self) -> Option<(f64, f64)> {
         let lo = self.value_b0();
         let up = if self.residual.is_finite() {
@@ -353,32 +406,54 @@ pub fn solve_exact(
     observer: impl FnMut(&Progress),
 ) -> Result<Solved<AlphaVectorPolicy>, SolverError> {
     let started = Instant::now();
-    let solver = IncrementalPruning::new(model, config)?.with_budget(
+    let mut solver = IncrementalPruning::new(model, config)?.with_budget(
         started,
         termination.time_limit_duration(),
         termination.interrupt_flag().cloned(),
     );
+    if let Some(bytes) = termination.memory_limit_bytes() {
+        solver = solver.with_memory_limit(bytes);
+    }
     Ok(run_since(started, solver, termination, observer))
 }
 
-/// `max_b (α·b - max_β β·b)` over the belief simplex, by linear programming (0 if the
-/// program does not solve).
-fn advantage(alpha: &Alpha, set: &[Alpha]) -> f64 {
-    match witness(alpha, set) {
+/// `max_b (α·b - max_β β·b)` over the belief simplex, by linear programming; if the program
+/// does not solve, the bound `min_β max_i (α_i - β_i)` (at least as large, since
+/// `max_β β·b ≥ β·b` for each β), so that the residual is never underestimated. `Err` once
+/// `stop` says so.
+fn advantage(alpha: &Alpha, set: &[Alpha], stop: &dyn Fn() -> bool) -> Result<f64, Abandoned> {
+    Ok(match witness(alpha, set, stop)? {
         Some((delta, _)) => delta,
-        None => 0.0,
-    }
+        None => set
+            .iter()
+            .map(|beta| {
+                alpha
+                    .values
+                    .iter()
+                    .zip(&beta.values)
+                    .map(|(a, b)| a - b)
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .fold(f64::INFINITY, f64::min),
+    })
 }
+
+/// A linear program stopped midway because the budget ran out.
+struct Abandoned;
 
 /// The belief where `alpha` beats every vector of `others` by the most, and by how much:
 /// `max δ s.t. (u - α)·b + δ ≤ 0 for u in others, Σ b = 1, b ≥ 0`. `None` when the program
-/// did not solve (then callers keep the vector, to be safe).
-fn witness(alpha: &Alpha, others: &[Alpha]) -> Option<(f64, Vec<f64>)> {
+/// did not solve (then callers keep the vector, to be safe); `Err` once `stop` says so.
+fn witness(
+    alpha: &Alpha,
+    others: &[Alpha],
+    stop: &dyn Fn() -> bool,
+) -> Result<Option<(f64, Vec<f64>)>, Abandoned> {
     let n = alpha.values.len();
     if others.is_empty() {
         let mut b = vec![0.0; n];
         b[0] = 1.0;
-        return Some((f64::INFINITY, b));
+        return Ok(Some((f64::INFINITY, b)));
     }
     // Variables: b_1..b_n, δ+ and δ-.
     let mut objective = vec![0.0; n + 2];
@@ -400,9 +475,10 @@ fn witness(alpha: &Alpha, others: &[Alpha]) -> Option<(f64, Vec<f64>)> {
     simplex.push(0.0);
     simplex.push(0.0);
     lp.constraint(simplex, Relation::Equal, 1.0);
-    match lp.solve() {
-        LpOutcome::Optimal { x, value } => Some((value, x[..n].to_vec())),
-        _ => None,
+    match lp.solve_until(stop) {
+        LpOutcome::Optimal { x, value } => Ok(Some((value, x[..n].to_vec()))),
+        LpOutcome::Stopped => Err(Abandoned),
+        _ => Ok(None),
     }
 }
 
@@ -435,7 +511,7 @@ fn best_at(set: &[Alpha], b: &[f64]) -> usize {
 
 /// The smallest set with the same upper surface: pointwise-dominated vectors removed, then
 /// Lark's filtering with witness programs; `None` once `out_of_budget` says so (it is asked
-/// every few programs).
+/// before every program and every 64 dominance checks).
 fn prune(set: Vec<Alpha>, tolerance: f64, out_of_budget: &dyn Fn() -> bool) -> Option<Vec<Alpha>> {
     if set.len() <= 1 {
         return Some(set);
@@ -443,7 +519,7 @@ fn prune(set: Vec<Alpha>, tolerance: f64, out_of_budget: &dyn Fn() -> bool) -> O
     // Pointwise dominance (and duplicates: of two equal vectors the first stays).
     let mut candidates: Vec<Alpha> = Vec::with_capacity(set.len());
     'next: for (i, w) in set.into_iter().enumerate() {
-        if i % 1024 == 1023 && out_of_budget() {
+        if i % 64 == 63 && out_of_budget() {
             return None;
         }
         for u in &candidates {
@@ -478,13 +554,15 @@ fn prune(set: Vec<Alpha>, tolerance: f64, out_of_budget: &dyn Fn() -> bool) -> O
         let k = best_at(&candidates, &corner);
         kept.push(candidates.swap_remove(k));
     }
-    let mut programs = 0u32;
     while let Some(w) = candidates.last() {
-        programs += 1;
-        if programs.is_multiple_of(64) && out_of_budget() {
+        // A program over many kept vectors can take milliseconds: ask before each.
+        if out_of_budget() {
             return None;
         }
-        match witness(w, &kept) {
+        let Ok(found) = witness(w, &kept, out_of_budget) else {
+            return None;
+        };
+        match found {
             Some((delta, b)) if delta > tolerance => {
                 let k = best_at(&candidates, &b);
                 kept.push(candidates.swap_remove(k));

@@ -44,6 +44,9 @@ pub trait Solver {
     /// hold now, for solvers whose memory grows with every iteration; [`run`] stops with
     /// [`TerminationReason::MemoryLimit`] once it reaches [`Termination::memory_limit`].
     /// Solvers of fixed size return `None`: their size is checked before they are built.
+    /// `Some(usize::MAX)` says the solver cannot go on within its own memory budget (an
+    /// iteration it abandoned would have needed more); the loop then stops even without a
+    /// limit.
     fn memory_bytes(&self) -> Option<usize> {
         None
     }
@@ -213,6 +216,17 @@ impl Termination {
     pub fn interrupt_flag(&self) -> Option<&Arc<AtomicBool>> {
         self.interrupt.as_ref()
     }
+
+    /// Whether the interrupt flag is set or the time limit, counted from `started`, has
+    /// passed: what a solver's long set-up checks to stop early.
+    pub fn stop_requested(&self, started: Instant) -> bool {
+        self.interrupt
+            .as_ref()
+            .is_some_and(|flag| flag.load(Ordering::Relaxed))
+            || self
+                .time_limit
+                .is_some_and(|limit| started.elapsed() >= limit)
+    }
 }
 
 /// Why the loop stopped.
@@ -347,8 +361,8 @@ pub fn run_since<S: Solver>(
         {
             break TerminationReason::TimeLimit;
         }
-        if let (Some(limit), Some(bytes)) = (termination.memory_limit, solver.memory_bytes())
-            && bytes >= limit
+        if let Some(bytes) = solver.memory_bytes()
+            && (bytes == usize::MAX || termination.memory_limit.is_some_and(|l| bytes >= l))
         {
             break TerminationReason::MemoryLimit;
         }

@@ -63,8 +63,8 @@ pub use belief_mdp::{
 pub use bounds::{BlindPolicy, FastInformedBound, solve_blind, solve_fib};
 pub use error::SolverError;
 pub use exact::{
-    EXACT_MAX_ACTIONS, EXACT_MAX_HIDDEN, EXACT_MAX_OUTCOMES, EXACT_MAX_STATES, ExactConfig,
-    IncrementalPruning, solve_exact,
+    EXACT_DEFAULT_MEMORY, EXACT_MAX_ACTIONS, EXACT_MAX_HIDDEN, EXACT_MAX_OUTCOMES,
+    EXACT_MAX_STATES, ExactConfig, IncrementalPruning, solve_exact,
 };
 pub use executor::{
     Progress, Report, Solution, Solved, Solver, SolverParameters, Termination, TerminationReason,

@@ -63,6 +63,8 @@ pub enum LpOutcome {
     Unbounded,
     /// The pivot cap was reached (rounding made the method cycle); no answer.
     Stalled,
+    /// The caller's `stop` said so between two pivots ([`LinearProgram::solve_until`]).
+    Stopped,
 }
 
 /// `maximise c·x` subject to linear rows and `x ≥ 0`.
@@ -123,7 +125,14 @@ impl LinearProgram {
 
     /// Solves the program by the two-phase simplex method with Bland's rule.
     pub fn solve(&self) -> LpOutcome {
-        Tableau::new(self).solve(&self.objective)
+        self.solve_until(&|| false)
+    }
+
+    /// [`LinearProgram::solve`], asking `stop` before every pivot and giving
+    /// [`LpOutcome::Stopped`] once it says yes: a program with thousands of rows takes
+    /// seconds.
+    pub fn solve_until(&self, stop: &dyn Fn() -> bool) -> LpOutcome {
+        Tableau::new(self).solve(&self.objective, stop)
     }
 }
 
@@ -259,9 +268,12 @@ impl Tableau {
     }
 
     /// Runs simplex pivots until optimal; `Err` with the outcome when unbounded or stalled.
-    fn optimise(&mut self) -> Result<(), LpOutcome> {
+    fn optimise(&mut self, stop: &dyn Fn() -> bool) -> Result<(), LpOutcome> {
         let cap = 50 * (self.m + self.cols + 1) + 1000;
         for _ in 0..cap {
+            if stop() {
+                return Err(LpOutcome::Stopped);
+            }
             let obj = self.m;
             // Bland: the lowest-numbered column with a positive reduced cost enters.
             let Some(e) = (0..self.enterable).find(|&j| self.at(obj, j) > COST_TOLERANCE) else {
@@ -293,13 +305,13 @@ impl Tableau {
         Err(LpOutcome::Stalled)
     }
 
-    fn solve(mut self, objective: &[f64]) -> LpOutcome {
+    fn solve(mut self, objective: &[f64], stop: &dyn Fn() -> bool) -> LpOutcome {
         // Phase 1: maximise minus the sum of the artificial variables.
         if self.artificial < self.cols {
             let mut c = vec![0.0; self.cols];
             c[self.artificial..].fill(-1.0);
             self.price(&c);
-            if let Err(outcome) = self.optimise() {
+            if let Err(outcome) = self.optimise(stop) {
                 // Phase 1 is bounded above by 0, so only a stall ends up here.
                 return match outcome {
                     LpOutcome::Unbounded => LpOutcome::Stalled,
@@ -331,7 +343,7 @@ impl Tableau {
         let mut c = vec![0.0; self.cols];
         c[..self.n].copy_from_slice(objective);
         self.price(&c);
-        if let Err(outcome) = self.optimise() {
+        if let Err(outcome) = self.optimise(stop) {
             return outcome;
         }
         let mut x = vec![0.0; self.n];
@@ -458,5 +470,23 @@ mod tests {
         let (x, v) = optimal(&lp);
         assert!(close(v, 0.1), "{v}");
         assert!(close(x[0], 0.5) && close(x[1], 0.5), "{x:?}");
+    }
+
+    #[test]
+    fn a_stop_request_ends_the_solve_between_pivots() {
+        let mut lp = LinearProgram::maximize(vec![3.0, 2.0]);
+        lp.constraint(vec![1.0, 1.0], Relation::LessEq, 4.0);
+        assert_eq!(lp.solve_until(&|| true), LpOutcome::Stopped);
+        // Here one pivot (x enters, the row's slack leaves) and one more check (no column
+        // enters) reach the optimum 12 at (4, 0): a stop at the third check comes too late.
+        let pivots = std::cell::Cell::new(0);
+        let outcome = lp.solve_until(&|| {
+            pivots.set(pivots.get() + 1);
+            pivots.get() > 2
+        });
+        assert!(
+            matches!(outcome, LpOutcome::Optimal { value, .. } if close(value, 12.0)),
+            "{outcome:?}"
+        );
     }
 }

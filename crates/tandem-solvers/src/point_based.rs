@@ -13,7 +13,6 @@
 //! step's residual is the largest change of the value at a belief point (including points
 //! that joined in that step).
 
-use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use rand_chacha::ChaCha8Rng;
@@ -25,7 +24,7 @@ use crate::bounds::{BlindPolicy, START_MAX_SWEEPS, start_sweep};
 use crate::dynamics::{BeliefArena, Branches, Dynamics, l1_distance, sparse_dot, sparse_of};
 use crate::error::{SolverError, check_discounted};
 use crate::executor::{
-    Progress, Solution, Solved, Solver, SolverParameters, Termination, run, run_since,
+    Progress, Solution, Solved, Solver, SolverParameters, Termination, run_since,
 };
 use crate::vectors::{LowerBound, VectorId};
 
@@ -237,9 +236,12 @@ fn value_at(lower: &LowerBound, points: &Points, k: usize) -> (VectorId, f64) {
 }
 
 /// The blind lower bound of a model, iterated tightly and lowered by its margin.
-fn blind_start(model: &Momdp) -> Result<LowerBound, SolverError> {
-    let table = BlindPolicy::new(model, start_sweep(model))?
-        .converged_lower(start_residual(model), START_MAX_SWEEPS);
+fn blind_start(model: &Momdp, stop: &dyn Fn() -> bool) -> Result<LowerBound, SolverError> {
+    let table = BlindPolicy::new(model, start_sweep(model))?.converged_lower(
+        start_residual(model),
+        START_MAX_SWEEPS,
+        stop,
+    );
     Ok(LowerBound::new(model, &table))
 }
 
@@ -256,10 +258,14 @@ struct PointBased<'m> {
 }
 
 impl<'m> PointBased<'m> {
-    fn new(name: &'static str, model: &'m Momdp) -> Result<Self, SolverError> {
+    fn new(
+        name: &'static str,
+        model: &'m Momdp,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Self, SolverError> {
         check_discounted(name, model.discount())?;
         let dynamics = Dynamics::new(model);
-        let lower = blind_start(model)?;
+        let lower = blind_start(model, stop)?;
         let mut pb = PointBased {
             dynamics,
             points: Points::new(),
@@ -359,6 +365,18 @@ impl<'m> Pbvi<'m> {
     /// PBVI on `model`; refuses a model whose discount is not below 1, or a configuration
     /// without points or with `expand_every` 0.
     pub fn new(model: &'m Momdp, config: PbviConfig) -> Result<Self, SolverError> {
+        Self::new_within(model, config, &Termination::new(0.0)?, Instant::now())
+    }
+
+    /// Like [`Pbvi::new`], but the starting blind bound stops iterating early (keeping a
+    /// valid, looser bound) once `termination`'s interrupt flag is set or its time limit,
+    /// counted from `started`, has passed; [`run_since`] then stops at once too.
+    pub fn new_within(
+        model: &'m Momdp,
+        config: PbviConfig,
+        termination: &Termination,
+        started: Instant,
+    ) -> Result<Self, SolverError> {
         if config.max_points == 0 {
             return Err(SolverError::InvalidParameter {
                 name: "points",
@@ -372,7 +390,7 @@ impl<'m> Pbvi<'m> {
             });
         }
         Ok(Pbvi {
-            core: PointBased::new("pbvi", model)?,
+            core: PointBased::new("pbvi", model, &|| termination.stop_requested(started))?,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             growing: config.max_points > 1,
             config,
@@ -503,7 +521,9 @@ pub fn solve_pbvi(
     termination: &Termination,
     observer: impl FnMut(&Progress),
 ) -> Result<Solved<AlphaVectorPolicy>, SolverError> {
-    Ok(run(Pbvi::new(model, config)?, termination, observer))
+    let started = Instant::now();
+    let solver = Pbvi::new_within(model, config, termination, started)?;
+    Ok(run_since(started, solver, termination, observer))
 }
 
 /// Perseus: randomised point-based backups over a fixed belief set.
@@ -549,7 +569,7 @@ impl<'m> Perseus<'m> {
             });
         }
         let mut perseus = Perseus {
-            core: PointBased::new("perseus", model)?,
+            core: PointBased::new("perseus", model, &|| termination.stop_requested(started))?,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             config,
         };
@@ -564,12 +584,7 @@ impl<'m> Perseus<'m> {
 
     fn collect(&mut self, termination: &Termination, started: Instant) {
         let stop = |core: &PointBased<'_>| {
-            termination
-                .interrupt_flag()
-                .is_some_and(|f| f.load(Ordering::Relaxed))
-                || termination
-                    .time_limit_duration()
-                    .is_some_and(|limit| started.elapsed() >= limit)
+            termination.stop_requested(started)
                 || termination
                     .memory_limit_bytes()
                     .is_some_and(|limit| core.heap_bytes() >= limit)

@@ -180,6 +180,19 @@ impl<'m> Sarsop<'m> {
     /// The search on `model`, with its starting bounds computed now; refuses a model whose
     /// discount is not below 1, or settings out of range.
     pub fn new(model: &'m Momdp, config: SarsopConfig) -> Result<Self, SolverError> {
+        Self::new_within(model, config, &Termination::new(0.0)?, Instant::now())
+    }
+
+    /// Like [`Sarsop::new`], but the starting bounds stop iterating early (keeping valid,
+    /// looser bounds) once `termination`'s interrupt flag is set or its time limit, counted
+    /// from `started`, has passed: on a large model they take seconds, and [`run_since`]
+    /// then stops at once too.
+    pub fn new_within(
+        model: &'m Momdp,
+        config: SarsopConfig,
+        termination: &Termination,
+        started: Instant,
+    ) -> Result<Self, SolverError> {
         check_discounted("sarsop", model.discount())?;
         for (name, v, ok) in [
             (
@@ -202,10 +215,16 @@ impl<'m> Sarsop<'m> {
             }
         }
         let target = start_residual(model);
-        let (fib, _) = FastInformedBound::new(model, start_sweep(model))?
-            .converged_upper(target, START_MAX_SWEEPS);
-        let blind =
-            BlindPolicy::new(model, start_sweep(model))?.converged_lower(target, START_MAX_SWEEPS);
+        let (fib, _) = FastInformedBound::new(model, start_sweep(model))?.converged_upper(
+            target,
+            START_MAX_SWEEPS,
+            &|| termination.stop_requested(started),
+        );
+        let blind = BlindPolicy::new(model, start_sweep(model))?.converged_lower(
+            target,
+            START_MAX_SWEEPS,
+            &|| termination.stop_requested(started),
+        );
         let upper = Sawtooth::from_q(model, &fib);
         let lower = LowerBound::new(model, &blind);
         let max_hidden = (0..model.num_observed())
@@ -765,6 +784,6 @@ pub fn solve_sarsop(
     observer: impl FnMut(&Progress),
 ) -> Result<Solved<AlphaVectorPolicy>, SolverError> {
     let started = Instant::now();
-    let solver = Sarsop::new(model, config)?;
+    let solver = Sarsop::new_within(model, config, termination, started)?;
     Ok(run_since(started, solver, termination, observer))
 }

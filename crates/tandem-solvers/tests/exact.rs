@@ -86,3 +86,27 @@ fn a_time_limit_keeps_the_last_complete_iterate() {
     assert!(solved.report.elapsed_seconds < 5.0);
     assert!(!solved.policy.vectors.is_empty());
 }
+
+#[test]
+fn a_cross_sum_over_the_memory_limit_stops_the_run_on_the_last_complete_iterate() {
+    let model = tiger();
+    let run = |term: Termination| solve_exact(&model, ExactConfig::new(), &term, |_| {}).unwrap();
+    let blind = run(Termination::new(0.0).unwrap().max_iterations(0));
+    let unlimited = run(Termination::new(1e-6).unwrap());
+    assert_eq!(unlimited.report.termination, TerminationReason::Converged);
+    // With 8 kB, a later iteration's cross-sums no longer fit: the run stops on the iterate
+    // before, above the blind start and below the optimum.
+    let solved = run(Termination::new(1e-6).unwrap().memory_limit(8 << 10));
+    let r = &solved.report;
+    assert_eq!(r.termination, TerminationReason::MemoryLimit);
+    assert!(
+        r.iterations >= 2 && r.iterations < unlimited.report.iterations,
+        "{r:?}"
+    );
+    assert!(
+        r.lower_b0.unwrap() > blind.report.lower_b0.unwrap(),
+        "{r:?}"
+    );
+    assert!(r.lower_b0.unwrap() <= unlimited.report.upper_b0.unwrap());
+    assert!(r.lower_b0 <= r.upper_b0);
+}
