@@ -198,13 +198,27 @@ fn with_several_initial_observed_parts_the_bounds_bracket_the_exact_value() {
 #[test]
 fn an_interrupt_before_the_first_trial_still_gives_the_blind_policy_and_fib() {
     let model = tiger();
+    let solved =
+        solve_sarsop(&model, absolute(), &Termination::new(1e-3).unwrap(), |_| {}).unwrap();
+    assert!(solved.report.iterations > 0);
+    // Uninterrupted, the search starts from the converged blind value and FIB.
+    let started = tandem_solvers::Sarsop::new(&model, absolute()).unwrap();
+    let (lo, up) = started.bounds();
+    assert!((lo + 20.0).abs() < 1e-6, "{lo}");
+    assert!((up - 87.1795).abs() < 1e-4, "{up}");
+    // Interrupted from the start, the starting bounds stop after one sweep each: looser,
+    // still bounds, and no trial runs.
     let flag = Arc::new(AtomicBool::new(true));
     let term = Termination::new(1e-3).unwrap().interrupt(flag);
     let solved = solve_sarsop(&model, absolute(), &term, |_| {}).unwrap();
     assert_eq!(solved.report.termination, TerminationReason::Interrupted);
     assert_eq!(solved.report.iterations, 0);
-    assert!((solved.report.lower_b0.unwrap() + 20.0).abs() < 1e-6);
-    assert!((solved.report.upper_b0.unwrap() - 87.1795).abs() < 1e-4);
+    let (lo, up) = (
+        solved.report.lower_b0.unwrap(),
+        solved.report.upper_b0.unwrap(),
+    );
+    assert!(lo.is_finite() && lo <= -20.0 + 1e-6, "{lo}");
+    assert!(up.is_finite() && up >= 87.1795 - 1e-4, "{up}");
     let b0 = Belief::new(&model, 0, vec![0.5, 0.5]).unwrap();
     assert_eq!(solved.policy.action(&b0, &mut rng()), 0);
 }
