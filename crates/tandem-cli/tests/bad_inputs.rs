@@ -7,24 +7,9 @@ use std::process::Command;
 
 use tandem_solvers::policy_file::{MAGIC, checksum};
 
-/// Tiger in the format (our own writing of the textbook problem).
-const TIGER: &str = "discount: 0.95
-values: reward
-states: tiger-left tiger-right
-actions: listen open-left open-right
-observations: tiger-left tiger-right
-T: listen identity
-T: open-left uniform
-T: open-right uniform
-O: listen 0.85 0.15 0.15 0.85
-O: open-left uniform
-O: open-right uniform
-R: listen : * : * : * -1
-R: open-left : tiger-left : * : * -100
-R: open-left : tiger-right : * : * 10
-R: open-right : tiger-left : * : * 10
-R: open-right : tiger-right : * : * -100
-";
+mod common;
+
+use common::TIGER;
 
 /// One bad input: the files it needs, the command, and what the user must see.
 struct Case {

@@ -319,6 +319,13 @@ impl<'m> PointBased<'m> {
         true
     }
 
+    /// The largest change of the value at a point since `old` (the values before a step).
+    fn largest_change(&self, old: &[f64]) -> f64 {
+        old.iter().enumerate().fold(0.0f64, |r, (k, &before)| {
+            r.max((value_at(&self.lower, &self.points, k).1 - before).abs())
+        })
+    }
+
     fn heap_bytes(&self) -> usize {
         use crate::dynamics::vec_bytes;
         let pts = &self.points;
@@ -494,11 +501,7 @@ impl Solver for Pbvi<'_> {
         if self.growing {
             return f64::INFINITY;
         }
-        let mut residual = 0.0f64;
-        for (k, &before) in old.iter().enumerate() {
-            residual = residual.max((value_at(&core.lower, &core.points, k).1 - before).abs());
-        }
-        residual
+        core.largest_change(&old)
     }
 
     fn finish(self) -> Solution<AlphaVectorPolicy> {
@@ -684,11 +687,7 @@ impl Solver for Perseus<'_> {
             core.scratch.vector = vector.1;
         }
         core.lower = new;
-        let mut residual = 0.0f64;
-        for (k, &before) in old.iter().enumerate() {
-            residual = residual.max((value_at(&core.lower, &core.points, k).1 - before).abs());
-        }
-        residual
+        core.largest_change(&old)
     }
 
     fn finish(self) -> Solution<AlphaVectorPolicy> {
