@@ -100,3 +100,30 @@ fn on_grid_3_point_based_lower_bounds_are_bracketed_and_their_policies_earn_them
         );
     }
 }
+
+#[test]
+fn guided_walks_give_perseus_the_chains_of_points_its_values_need() {
+    // Alpha vectors are per observed part, so a value reaches b0 only through a chain of
+    // points, one per step of the plan: random walks rarely carry a plan out.
+    let dm = DomainModel::new(Scenario::grid(3)).unwrap();
+    let momdp = dm.momdp();
+    let term = Termination::new(1e-6).unwrap();
+    let blind = solve_blind(&momdp, Sweep::GaussSeidel, &term, |_| {})
+        .unwrap()
+        .report
+        .lower_b0
+        .unwrap();
+    let perseus = |guided: f64| {
+        let mut config = PerseusConfig::new(1000, 1);
+        config.guided = guided;
+        solve_perseus(&momdp, config, &term, |_| {})
+            .unwrap()
+            .report
+            .lower_b0
+            .unwrap()
+    };
+    let (random, guided) = (perseus(0.0), perseus(0.9));
+    eprintln!("grid-3: blind {blind:.4}, random walks {random:.4}, guided walks {guided:.4}");
+    assert!(random >= blind - 1e-9 && guided >= blind - 1e-9);
+    assert!(guided > random + 5.0, "guided {guided} vs random {random}");
+}

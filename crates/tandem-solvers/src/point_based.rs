@@ -18,9 +18,11 @@ use std::time::Instant;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
-use tandem_pomdp::{AlphaVectorPolicy, Momdp, first_best, sample_weighted, uniform_index};
+use tandem_pomdp::{
+    AlphaVectorPolicy, Momdp, first_best, sample_weighted, uniform_index, unit_f64,
+};
 
-use crate::bounds::{BlindPolicy, START_MAX_SWEEPS, start_sweep};
+use crate::bounds::{BlindPolicy, FastInformedBound, START_MAX_SWEEPS, start_sweep};
 use crate::dynamics::{BeliefArena, Branches, Dynamics, l1_distance, sparse_dot, sparse_of};
 use crate::error::{SolverError, check_discounted};
 use crate::executor::{
@@ -85,16 +87,22 @@ pub struct PerseusConfig {
     pub points: usize,
     /// Random walks from b0 restart after this many steps.
     pub walk_length: u32,
+    /// The share of walk steps (in [0, 1]) that take the action best for the fast informed
+    /// bound at the current point; the others are uniform. Purely random walks rarely carry
+    /// out a plan long enough for its value to flow back to b0 (vectors are per observed
+    /// part, so a point-based value moves only along chains of points).
+    pub guided: f64,
     /// The seed of the walks and of the backup order.
     pub seed: u64,
 }
 
 impl PerseusConfig {
-    /// `points` points from walks of 50 steps, and this seed.
+    /// `points` points from walks of 50 steps, 90% of their steps guided, and this seed.
     pub fn new(points: usize, seed: u64) -> Self {
         PerseusConfig {
             points,
             walk_length: 50,
+            guided: 0.9,
             seed,
         }
     }
@@ -571,12 +579,27 @@ impl<'m> Perseus<'m> {
                 reason: "Perseus needs at least one belief point and one step per walk".into(),
             });
         }
+        if !(0.0..=1.0).contains(&config.guided) {
+            return Err(SolverError::InvalidParameter {
+                name: "guided share",
+                reason: format!("{} is not in [0, 1]", config.guided),
+            });
+        }
         let mut perseus = Perseus {
             core: PointBased::new("perseus", model, &|| termination.stop_requested(started))?,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             config,
         };
-        perseus.collect(termination, started);
+        let fib = if perseus.config.guided > 0.0 {
+            FastInformedBound::new(model, start_sweep(model))?
+                .converged_upper(start_residual(model), START_MAX_SWEEPS, &|| {
+                    termination.stop_requested(started)
+                })
+                .0
+        } else {
+            Vec::new()
+        };
+        perseus.collect(&fib, termination, started);
         Ok(perseus)
     }
 
@@ -585,7 +608,24 @@ impl<'m> Perseus<'m> {
         self.core.points.len()
     }
 
-    fn collect(&mut self, termination: &Termination, started: Instant) {
+    /// The action best for the upper bound `fib` (indexed `s * actions + a`) at point k.
+    fn guide(&self, fib: &[f64], k: usize) -> usize {
+        let model = self.core.dynamics.model;
+        let n_a = model.num_actions();
+        let (x, idx, p) = self.core.points.beliefs.get(k);
+        let first = model.states_of(x).start;
+        let q: Vec<f64> = (0..n_a)
+            .map(|a| {
+                idx.iter()
+                    .zip(p)
+                    .map(|(&i, &q)| q * fib[(first + i as usize) * n_a + a])
+                    .sum()
+            })
+            .collect();
+        first_best(&q).unwrap_or(0)
+    }
+
+    fn collect(&mut self, fib: &[f64], termination: &Termination, started: Instant) {
         let stop = |core: &PointBased<'_>| {
             termination.stop_requested(started)
                 || termination
@@ -610,7 +650,11 @@ impl<'m> Perseus<'m> {
                 if steps.is_multiple_of(256) && stop(&self.core) {
                     return;
                 }
-                let a = uniform_index(&mut self.rng, n_a);
+                let a = if !fib.is_empty() && unit_f64(&mut self.rng) < self.config.guided {
+                    self.guide(fib, k)
+                } else {
+                    uniform_index(&mut self.rng, n_a)
+                };
                 let o = self.core.sample_outcome(k, a, &mut self.rng);
                 let (x, idx, p) = self.core.points.posteriors.get(o);
                 let found = self.core.points.by_x.get(&(x as u32)).and_then(|list| {
