@@ -33,6 +33,10 @@ use crate::vectors::{LowerBound, VectorId};
 /// Two beliefs of the same x closer than this (in L1) count as the same point.
 const SAME_POINT: f64 = 1e-9;
 
+/// A vector raises a point's value in Perseus when it adds more than this, relative to the
+/// value's magnitude (at least 1).
+const RAISES: f64 = 1e-12;
+
 /// The residual the starting blind bound is iterated to, relative to the value scale
 /// `max |R| / (1 - γ)` (the bound is then lowered by its margin, so it stays valid).
 pub(crate) const START_RESIDUAL: f64 = 1e-12;
@@ -718,11 +722,15 @@ impl Solver for Perseus<'_> {
             };
             new.insert(x, vector.0, &vector.1);
             improved[k] = true;
+            // Another point is done only if the new vector raises its value: a vector that
+            // merely ties (the blind vectors are fixed points of their own backups) would
+            // otherwise end the step before any point gained anything.
             for &j in &core.points.by_x[&(x as u32)] {
                 let j = j as usize;
                 if !improved[j] {
                     let (_, ji, jp) = core.points.beliefs.get(j);
-                    if sparse_dot(ji, jp, &vector.1) >= old[j] {
+                    let gain = sparse_dot(ji, jp, &vector.1) - old[j];
+                    if gain > RAISES * old[j].abs().max(1.0) {
                         improved[j] = true;
                     }
                 }

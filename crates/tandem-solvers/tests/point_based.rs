@@ -36,10 +36,21 @@ fn pbvi_on_tiger_comes_within_a_tenth_of_the_optimum_from_below() {
 #[test]
 fn perseus_on_tiger_comes_within_a_tenth_of_the_optimum_from_below() {
     let model = tiger();
-    let solved = solve_perseus(&model, PerseusConfig::new(200, 4), &target(), |_| {}).unwrap();
-    let lo = solved.report.lower_b0.unwrap();
-    assert_eq!(solved.report.termination, TerminationReason::Converged);
-    assert!(lo <= OPTIMUM_ABOVE && lo > 19.27, "{lo}");
+    // With 1,000 points the walks collect 9 beliefs, and a step used to end at once: the
+    // first backup (listen, at b0) ties the blind vectors everywhere, and a tie counted as
+    // an improvement of every point. Ties no longer end a step.
+    for points in [200, 1000, 10_000] {
+        let solved =
+            solve_perseus(&model, PerseusConfig::new(points, 4), &target(), |_| {}).unwrap();
+        let lo = solved.report.lower_b0.unwrap();
+        assert_eq!(solved.report.termination, TerminationReason::Converged);
+        assert!(
+            solved.report.iterations > 1,
+            "{points}: {:?}",
+            solved.report
+        );
+        assert!(lo <= OPTIMUM_ABOVE && lo > 19.27, "{points}: {lo}");
+    }
 }
 
 #[test]
