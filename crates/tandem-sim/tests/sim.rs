@@ -6,9 +6,9 @@ use std::sync::Mutex;
 use rand::Rng;
 use tandem_humans::{Human, HumanKind};
 use tandem_model::{Action, Cell, Domain, DomainModel, Intention, Observed, Scenario};
-use tandem_pomdp::{Belief, Policy};
+use tandem_pomdp::{AlphaVectorPolicy, Belief, Momdp, Policy};
 use tandem_sim::{BatchConfig, DomainWorld, ModelWorld, Z99, run_batch, run_episode};
-use tandem_solvers::{Sweep, Termination, solve_qmdp};
+use tandem_solvers::{Solved, Sweep, Termination, solve_qmdp};
 
 use Action::{East, Wait, West};
 
@@ -130,18 +130,22 @@ fn paper() -> DomainModel {
     DomainModel::new(Scenario::embedded("paper").unwrap()).unwrap()
 }
 
+/// QMDP solved to `residual` by Gauss-Seidel sweeps.
+fn qmdp(model: &Momdp, residual: f64) -> Solved<AlphaVectorPolicy> {
+    solve_qmdp(
+        model,
+        Sweep::GaussSeidel,
+        &Termination::new(residual).unwrap(),
+        |_| {},
+    )
+    .unwrap()
+}
+
 #[test]
 fn a_batch_is_bit_identical_on_one_thread_and_on_four() {
     let dm = paper();
     let momdp = dm.momdp();
-    let qmdp = solve_qmdp(
-        &momdp,
-        Sweep::GaussSeidel,
-        &Termination::new(1e-6).unwrap(),
-        |_| {},
-    )
-    .unwrap()
-    .policy;
+    let qmdp = qmdp(&momdp, 1e-6).policy;
     let config = BatchConfig {
         episodes: 300,
         seed: 42,
@@ -175,14 +179,7 @@ fn a_batch_is_bit_identical_on_one_thread_and_on_four() {
 fn an_interrupted_batch_keeps_the_finished_episodes_and_says_partial() {
     let dm = paper();
     let momdp = dm.momdp();
-    let qmdp = solve_qmdp(
-        &momdp,
-        Sweep::GaussSeidel,
-        &Termination::new(1e-6).unwrap(),
-        |_| {},
-    )
-    .unwrap()
-    .policy;
+    let qmdp = qmdp(&momdp, 1e-6).policy;
     let stop = std::sync::atomic::AtomicBool::new(false);
     let config = BatchConfig {
         episodes: 1000,
@@ -216,14 +213,7 @@ fn an_interrupted_batch_keeps_the_finished_episodes_and_says_partial() {
 fn the_belief_stays_normalised_and_is_certain_while_the_human_carries_an_object() {
     let dm = paper();
     let momdp = dm.momdp();
-    let qmdp = solve_qmdp(
-        &momdp,
-        Sweep::GaussSeidel,
-        &Termination::new(1e-6).unwrap(),
-        |_| {},
-    )
-    .unwrap()
-    .policy;
+    let qmdp = qmdp(&momdp, 1e-6).policy;
     let mut carried = 0;
     for human in HumanKind::ALL {
         for episode in 0..20 {
@@ -278,13 +268,7 @@ fn with_the_intention_always_known_qmdps_value_is_what_the_model_human_gets() {
     s.human_model.idle = 0.0;
     let dm = DomainModel::new(s).unwrap();
     let momdp = dm.momdp();
-    let solved = solve_qmdp(
-        &momdp,
-        Sweep::GaussSeidel,
-        &Termination::new(1e-9).unwrap(),
-        |_| {},
-    )
-    .unwrap();
+    let solved = qmdp(&momdp, 1e-9);
     let v0 = solved.report.value_b0;
     let (mean, half) = simulated(&dm, &momdp, &solved.policy, 20_000, 400);
     assert!(
@@ -297,13 +281,7 @@ fn with_the_intention_always_known_qmdps_value_is_what_the_model_human_gets() {
 fn on_paper_qmdps_value_is_an_upper_bound_of_the_model_humans_return() {
     let dm = paper();
     let momdp = dm.momdp();
-    let solved = solve_qmdp(
-        &momdp,
-        Sweep::GaussSeidel,
-        &Termination::new(1e-9).unwrap(),
-        |_| {},
-    )
-    .unwrap();
+    let solved = qmdp(&momdp, 1e-9);
     let v0 = solved.report.value_b0;
     let (mean, half) = simulated(&dm, &momdp, &solved.policy, 5_000, 400);
     assert!(mean <= v0 + half, "V(b0) = {v0}, simulated {mean} ± {half}");
@@ -340,13 +318,7 @@ fn a_pomdp_file_world_samples_the_model_and_tracks_the_belief() {
     assert!((r.summary.discounted_return.mean - discounted).abs() < 1e-9);
     // QMDP listens until it is fairly sure (twice the same way), then opens: it earns far
     // more, which it can only do if its belief follows what it hears.
-    let solved = solve_qmdp(
-        &tiger,
-        Sweep::GaussSeidel,
-        &Termination::new(1e-9).unwrap(),
-        |_| {},
-    )
-    .unwrap();
+    let solved = qmdp(&tiger, 1e-9);
     let r = run_batch(
         || ModelWorld::new(&tiger),
         &solved.policy,

@@ -347,9 +347,6 @@ impl Solver for IncrementalPruning<'_> {
         let mut residual = 0.0f64;
         for (x, set) in new.iter().enumerate() {
             for alpha in set {
-                if self.out_of_budget() {
-                    return self.residual;
-                }
                 match advantage(alpha, &self.sets[x], &|| self.out_of_budget()) {
                     Ok(a) => residual = residual.max(a),
                     Err(Abandoned) => return self.residual,
