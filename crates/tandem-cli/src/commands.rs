@@ -542,35 +542,13 @@ fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
             );
             continue;
         }
-        let flags = RunFlags {
-            epsilon: args.epsilon,
-            max_iterations: None,
-            time_limit: None,
-            max_bytes: args.model.max_memory,
-            sweep: Some(SweepArg::GaussSeidel),
-            resolution: (solver == "belief-mdp").then_some(args.resolution),
-        };
-        let plan = plan(&SolverArgs::named(solver), &flags, Arc::clone(&interrupt))?;
-        let bar = spinner(&format!("solving with {solver}"));
-        let solved = with_threads(args.threads, || run_solver(&model, &plan, &bar))?;
-        bar.finish_and_clear();
-        let solved = match solved {
-            Err(e) if crate::is_interrupt(&e) => {
-                stopped = Some(format!(
-                    "interrupted while solving with {solver} ({e}); its rows and those after \
-                     were not run"
-                ));
+        let (report, policy) = match run_solve(&args, &model, solver, &interrupt)? {
+            Ok(solved) => (solved.report, solved.policy),
+            Err(why) => {
+                stopped = Some(why);
                 break;
             }
-            other => other?,
         };
-        let (report, policy) = (solved.report, solved.policy);
-        if report.termination == TerminationReason::Interrupted {
-            stopped = Some(format!(
-                "interrupted while solving with {solver}; its rows and those after were not run"
-            ));
-            break;
-        }
         for &human in &humans {
             let config = BatchConfig {
                 episodes: args.episodes,
@@ -622,6 +600,23 @@ fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
             break;
         }
     }
+    print_run(&args, &model, horizon, &rows, records, stopped.as_deref())?;
+    Ok(if stopped.is_some() || interrupt.load(Ordering::Relaxed) {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Prints `run`'s table (or JSON), marked partial with the reason when `stopped` says why.
+fn print_run(
+    args: &RunArgs,
+    model: &Model,
+    horizon: u32,
+    rows: &[Vec<String>],
+    records: Vec<Value>,
+    stopped: Option<&str>,
+) -> Result<()> {
     if args.json {
         print_json(&json!({
             "partial": stopped.is_some(),
@@ -657,21 +652,54 @@ fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
                     "robot del.",
                     "human del.",
                 ],
-                &rows
+                rows
             )
         );
         println!(
             "(return: mean ± 95% half-width; conflicts = collisions + blocked + took intended)"
         );
-        if let Some(why) = &stopped {
+        if let Some(why) = stopped {
             println!("PARTIAL: {why}");
         }
     }
-    Ok(if stopped.is_some() || interrupt.load(Ordering::Relaxed) {
-        ExitCode::from(130)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(())
+}
+
+/// Solves `model` with one of the paper's solvers for `run`: the solved policy, or why the
+/// run stops here (an interrupt while solving).
+fn run_solve(
+    args: &RunArgs,
+    model: &Model,
+    solver: &str,
+    interrupt: &Arc<AtomicBool>,
+) -> Result<std::result::Result<tandem_solvers::Solved, String>> {
+    let flags = RunFlags {
+        epsilon: args.epsilon,
+        max_iterations: None,
+        time_limit: None,
+        max_bytes: args.model.max_memory,
+        sweep: Some(SweepArg::GaussSeidel),
+        resolution: (solver == "belief-mdp").then_some(args.resolution),
+    };
+    let plan = plan(&SolverArgs::named(solver), &flags, Arc::clone(interrupt))?;
+    let bar = spinner(&format!("solving with {solver}"));
+    let solved = with_threads(args.threads, || run_solver(model, &plan, &bar))?;
+    bar.finish_and_clear();
+    let solved = match solved {
+        Err(e) if crate::is_interrupt(&e) => {
+            return Ok(Err(format!(
+                "interrupted while solving with {solver} ({e}); its rows and those after were \
+                 not run"
+            )));
+        }
+        other => other?,
+    };
+    if solved.report.termination == TerminationReason::Interrupted {
+        return Ok(Err(format!(
+            "interrupted while solving with {solver}; its rows and those after were not run"
+        )));
+    }
+    Ok(Ok(solved))
 }
 
 fn watch(args: WatchArgs) -> Result<ExitCode> {

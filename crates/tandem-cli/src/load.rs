@@ -334,20 +334,12 @@ pub fn save_policy(path: &Path, file: &PolicyFile) -> Result<u64> {
     Ok(bytes.len() as u64)
 }
 
-/// A byte count for people: `512 B`, `1.5 MB`, `3.2 GB`.
+/// A byte count for people: `512 B`, `1.5 MB`, `3.2 GB` (tandem-pomdp's [`Bytes`], so
+/// that every message names sizes alike).
+///
+/// [`Bytes`]: tandem_pomdp::Bytes
 pub fn human_bytes(b: u64) -> String {
-    const UNITS: [&str; 5] = ["B", "kB", "MB", "GB", "TB"];
-    let mut v = b as f64;
-    let mut u = 0;
-    while v >= 1000.0 && u + 1 < UNITS.len() {
-        v /= 1000.0;
-        u += 1;
-    }
-    if u == 0 {
-        format!("{b} B")
-    } else {
-        format!("{v:.1} {}", UNITS[u])
-    }
+    tandem_pomdp::Bytes(b).to_string()
 }
 
 /// Parses `--max-memory`: bytes with an optional unit (`500M`, `8G`, `2GiB`).

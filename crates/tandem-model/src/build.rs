@@ -67,21 +67,10 @@ pub enum BuildError {
     },
 }
 
-/// A byte count for people: `512 B`, `1.5 MB`, `3.2 GB` (powers of 1000, as the command
-/// line's `--max-memory` reads them).
+/// A byte count for people (powers of 1000, as the command line's `--max-memory` reads
+/// them).
 fn human_bytes(b: u64) -> String {
-    const UNITS: [&str; 7] = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
-    let mut v = b as f64;
-    let mut u = 0;
-    while v >= 1000.0 && u + 1 < UNITS.len() {
-        v /= 1000.0;
-        u += 1;
-    }
-    if u == 0 {
-        format!("{b} B")
-    } else {
-        format!("{v:.1} {}", UNITS[u])
-    }
+    tandem_pomdp::Bytes(b).to_string()
 }
 
 impl DomainModel {

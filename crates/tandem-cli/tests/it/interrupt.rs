@@ -214,6 +214,64 @@ fn sigint_while_the_belief_grid_is_built_stops_without_a_policy() {
 }
 
 #[test]
+fn sigint_while_the_belief_grid_of_grid_9_at_resolution_4_is_built_stops_without_a_policy() {
+    let dir = scratch("grid-9");
+    let policy = dir.join("grid.policy");
+    let args = [
+        "solve",
+        "grid-9",
+        "--solver",
+        "belief-mdp",
+        "--resolution",
+        "4",
+        "-o",
+        policy.to_str().unwrap(),
+    ];
+    // Some ten million vertices: the build checks the interrupt between chunks of 4,096.
+    let run = interrupt(&args, seen("solving grid-9 with belief-mdp"));
+    assert_eq!(run.code, 130, "{}", run.stderr);
+    assert!(
+        run.stderr
+            .contains("interrupted while building the belief grid"),
+        "{}",
+        run.stderr
+    );
+    assert!(!policy.exists(), "no policy existed to write");
+}
+
+#[test]
+fn sigint_during_the_searchs_set_up_on_grid_8_keeps_its_starting_bounds_as_a_policy() {
+    let dir = scratch("search-setup");
+    let policy = dir.join("sarsop.policy");
+    let args = [
+        "solve",
+        "grid-8",
+        "--solver",
+        "sarsop",
+        "--json",
+        "-o",
+        policy.to_str().unwrap(),
+    ];
+    // The starting bounds (FIB and blind over 259,392 states) take seconds before the
+    // first trial: the signal comes while they sweep. They stop after their current sweep,
+    // shifted by their margins (so still bounds), and no trial runs.
+    let run = interrupt(&args, seen("solving grid-8 with sarsop"));
+    assert_eq!(run.code, 130, "{}{}", run.stdout, run.stderr);
+    let report: Value = serde_json::from_str(&run.stdout).expect("the report is printed");
+    assert_eq!(report["termination"], "interrupted");
+    assert_eq!(report["iterations"], 0, "{report}");
+    let (lo, up) = (
+        report["lower_b0"].as_f64().unwrap(),
+        report["upper_b0"].as_f64().unwrap(),
+    );
+    assert!(lo.is_finite() && up.is_finite() && lo <= up, "{report}");
+    // grid-8's optimum lies in the converged search's bracket [17.097, 17.751] (60 s of
+    // the search): cut short, the bounds are looser, never crossed.
+    assert!(lo <= 17.751 && up >= 17.097, "{report}");
+    assert!(policy.is_file(), "the starting policy is written");
+}
+
+#[test]
 fn sigint_while_the_model_is_built_exits_at_once_with_nothing_written() {
     let dir = scratch("model");
     let policy = dir.join("model.policy");

@@ -17,6 +17,7 @@
 //! The work is linear in the file size plus the size of the model it describes (a line
 //! like `T: a uniform` describes |S|² entries).
 
+use crate::Bytes;
 use crate::builder::RowEntries;
 use crate::error::ModelError;
 use crate::format::lexer::{Kw, Lexer, Pos, Tok};
@@ -216,29 +217,6 @@ pub enum ParseError {
 }
 
 type Result<T> = std::result::Result<T, ParseError>;
-
-/// A byte count for a message: `16.0 TB`, or `more than 18.4 EB` when it saturated.
-struct Bytes(u64);
-
-impl std::fmt::Display for Bytes {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        const UNITS: [&str; 7] = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
-        if self.0 == u64::MAX {
-            return f.write_str("more than 18.4 EB");
-        }
-        let mut v = self.0 as f64;
-        let mut u = 0;
-        while v >= 1000.0 && u + 1 < UNITS.len() {
-            v /= 1000.0;
-            u += 1;
-        }
-        if u == 0 {
-            write!(f, "{} B", self.0)
-        } else {
-            write!(f, "{v:.1} {}", UNITS[u])
-        }
-    }
-}
 
 /// Parses a `.pomdp` file held in memory, with the default limits.
 pub fn parse_pomdp(src: &str) -> Result<Momdp> {
