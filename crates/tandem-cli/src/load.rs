@@ -342,36 +342,8 @@ pub fn human_bytes(b: u64) -> String {
     tandem_pomdp::Bytes(b).to_string()
 }
 
-/// Parses `--max-memory`: bytes with an optional unit (`500M`, `8G`, `2GiB`).
+/// Parses `--max-memory`: bytes with an optional unit (`500M`, `8G`, `2GiB`), as
+/// [`tandem_pomdp::parse_bytes`] reads them.
 pub fn parse_bytes(s: &str) -> std::result::Result<u64, String> {
-    let t = s.trim();
-    let split = t
-        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .unwrap_or(t.len());
-    let (num, unit) = t.split_at(split);
-    let value: f64 = num
-        .parse()
-        .map_err(|_| format!("`{s}` is not a size (try 500M or 8G)"))?;
-    let scale: f64 = match unit.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 1.0,
-        "k" | "kb" => 1e3,
-        "kib" => 1024.0,
-        "m" | "mb" => 1e6,
-        "mib" => 1024.0 * 1024.0,
-        "g" | "gb" => 1e9,
-        "gib" => 1024.0 * 1024.0 * 1024.0,
-        "t" | "tb" => 1e12,
-        _ => return Err(format!("`{s}` has an unknown unit (use K, M, G or T)")),
-    };
-    let bytes = value * scale;
-    if !bytes.is_finite() || bytes < 1.0 {
-        return Err(format!("`{s}` is not a positive size"));
-    }
-    // 2^64 itself rounds to the first f64 that `as u64` would silently saturate.
-    if bytes >= u64::MAX as f64 {
-        return Err(format!(
-            "`{s}` is too large: a size must be below 16 EiB (2^64 bytes)"
-        ));
-    }
-    Ok(bytes as u64)
+    tandem_pomdp::parse_bytes(s)
 }

@@ -40,7 +40,7 @@ mod policy;
 
 pub use belief::{Belief, Branch};
 pub use builder::PomdpBuilder;
-pub use bytes::Bytes;
+pub use bytes::{Bytes, parse_bytes};
 pub use error::{BeliefError, ModelError, Place};
 pub use format::pomdpx::{PomdpxError, parse_pomdpx, to_pomdpx_string, write_pomdpx};
 pub use format::sarsop_policy::{read_sarsop_policy, write_sarsop_policy};

@@ -243,35 +243,6 @@ fn scenario_model(label: String, scenario: Scenario, max_bytes: u64) -> Result<L
     })
 }
 
-/// Parses a memory size: bytes with an optional unit (`500M`, `8G`, `2GiB`), as the command
-/// line's `--max-memory` does.
-pub fn parse_bytes(s: &str) -> Result<u64, String> {
-    let t = s.trim();
-    let split = t
-        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .unwrap_or(t.len());
-    let (num, unit) = t.split_at(split);
-    let value: f64 = num
-        .parse()
-        .map_err(|_| format!("`{s}` is not a size (try 500M or 8G)"))?;
-    let scale: f64 = match unit.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 1.0,
-        "k" | "kb" => 1e3,
-        "kib" => 1024.0,
-        "m" | "mb" => 1e6,
-        "mib" => 1024.0 * 1024.0,
-        "g" | "gb" => 1e9,
-        "gib" => 1024.0 * 1024.0 * 1024.0,
-        "t" | "tb" => 1e12,
-        _ => return Err(format!("`{s}` has an unknown unit (use K, M, G or T)")),
-    };
-    let bytes = value * scale;
-    if !bytes.is_finite() || bytes < 1.0 {
-        return Err(format!("`{s}` is not a positive size"));
-    }
-    Ok(bytes as u64)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -283,15 +254,6 @@ mod tests {
         assert_eq!(sniff(b"# a scenario\nname = \"x\"\n"), Format::Toml);
         assert_eq!(sniff(b"[rewards]\n"), Format::Toml);
         assert_eq!(sniff(b"discount: 0.95\nvalues: reward\n"), Format::Pomdp);
-    }
-
-    #[test]
-    fn sizes_read_as_the_command_line_reads_them() {
-        assert_eq!(parse_bytes("8G"), Ok(8_000_000_000));
-        assert_eq!(parse_bytes("2GiB"), Ok(2 << 30));
-        assert_eq!(parse_bytes("512"), Ok(512));
-        assert!(parse_bytes("0").is_err());
-        assert!(parse_bytes("5X").unwrap_err().contains("unknown unit"));
     }
 
     #[test]

@@ -188,7 +188,7 @@ pub fn max_bytes(arg: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
     let s: String = arg
         .extract()
         .map_err(|_| error("max_memory must be a number of bytes or a size such as \"8G\""))?;
-    load::parse_bytes(&s).map_err(error)
+    tandem_pomdp::parse_bytes(&s).map_err(error)
 }
 
 /// Loads a model: an embedded scenario (`"paper"`, `"grid-3"` ... `"grid-12"`), a scenario
