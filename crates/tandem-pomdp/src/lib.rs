@@ -4,6 +4,10 @@
 //! becoming the observed part x) and SARSOP's `.policy` alpha vectors
 //! ([`format::sarsop_policy`], read and written, checked against the model).
 //!
+//! Online planners see a model through [`OnlineModel`] ([`mod@online`]): its belief-space
+//! step, heuristic leaf values and default actions, and a particle step, so that they run on
+//! models too large to enumerate as well as on a [`Momdp`].
+//!
 //! A [`Momdp`] has states (x, y) where x is seen and y is hidden; a plain POMDP is the case
 //! with a single x. Solvers work on it through its sparse rows ([`Momdp::successors`],
 //! [`Momdp::observations_after`], [`Momdp::reward`]); agents track a [`Belief`] over the
@@ -35,6 +39,7 @@ mod generative;
 pub mod hash;
 mod joint;
 mod model;
+pub mod online;
 mod policy;
 
 pub use belief::{Belief, Branch};
@@ -46,6 +51,7 @@ pub use format::{ParseError, parse_pomdp, to_pomdp_string, write_pomdp};
 pub use generative::{Step, sample_weighted, uniform_index, unit_f64};
 pub use joint::JointMdp;
 pub use model::{Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows};
+pub use online::{OnlineModel, OutcomePart, Outcomes, Particle, ParticleStep, SparseBelief};
 pub use policy::{
     AlphaVectorPolicy, AlphaVectors, Policy, TIE_TOLERANCE, first_best, value_at_initial,
 };
