@@ -16,7 +16,7 @@ use std::time::Instant;
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-use tandem_pomdp::{AlphaVectorPolicy, Belief, JointMdp, Momdp, Policy};
+use tandem_pomdp::{AlphaVectorPolicy, Belief, JointMdp, Momdp, OnlineModel, Policy};
 
 use crate::bounds::blind::BlindBound;
 use crate::bounds::fib::FastInformedBound;
@@ -29,7 +29,9 @@ use crate::grid::belief_mdp::{BeliefGridPolicy, BeliefMdp, BeliefMdpConfig};
 use crate::mdp::mmdp::{JointActionPolicy, Mmdp};
 use crate::mdp::qmdp::Qmdp;
 use crate::mdp::value_iteration::{MdpPolicy, ValueIteration};
-use crate::online::pomcp::{PomcpConfig, PomcpPolicy, estimate_b0};
+use crate::online::belief_tree::{OnlineConfig, OnlinePolicy};
+use crate::online::explicit::ExplicitModel;
+use crate::online::pomcp::{PomcpConfig, PomcpPolicy, Rollout};
 use crate::point_based::pbvi::{Pbvi, PbviConfig};
 use crate::point_based::perseus::{Perseus, PerseusConfig};
 use crate::search::{SarsopStyleSearch, SearchConfig};
@@ -49,6 +51,9 @@ pub struct PomcpSettings {
     pub depth: Option<u32>,
     /// The most steps of a rollout from a new node [default: the depth].
     pub rollout_depth: Option<u32>,
+    /// How rollouts act [default: the model's own actions and values, uniform random
+    /// actions on an undiscounted model].
+    pub rollout: Option<Rollout>,
     /// The UCB1 exploration constant [default: max R - min R of the model].
     pub exploration: Option<f64>,
     /// The seed of the estimate at b0 (a decision draws from the generator it is handed).
@@ -63,14 +68,24 @@ impl PomcpSettings {
             particles: None,
             depth: None,
             rollout_depth: None,
+            rollout: None,
             exploration: None,
             seed: 0,
         }
     }
 
-    /// The planner's settings on `model`.
+    /// The planner's settings on an explicit model.
     pub fn resolve(&self, model: &Momdp) -> PomcpConfig {
-        let mut config = PomcpConfig::for_model(model, self.simulations);
+        self.apply(PomcpConfig::for_model(model, self.simulations))
+    }
+
+    /// The planner's settings on any online model.
+    pub fn resolve_online(&self, model: &dyn OnlineModel) -> PomcpConfig {
+        self.apply(PomcpConfig::for_online(model, self.simulations))
+    }
+
+    fn apply(&self, defaults: PomcpConfig) -> PomcpConfig {
+        let mut config = defaults;
         config.particles = self.particles.unwrap_or(
             self.simulations
                 .min(crate::online::pomcp::POMCP_MAX_PARTICLES),
@@ -82,10 +97,35 @@ impl PomcpSettings {
         if let Some(d) = self.rollout_depth {
             config.rollout_depth = d;
         }
+        if let Some(r) = self.rollout {
+            config.rollout = r;
+            // Uniform rollouts count 0 after their last step: they run to full depth unless
+            // told otherwise, as in the paper.
+            if r == Rollout::Uniform && self.rollout_depth.is_none() {
+                config.rollout_depth = config.max_depth;
+            }
+        }
         if let Some(c) = self.exploration {
             config.exploration = c;
         }
         config
+    }
+}
+
+/// The settings of `online`: the planner's (which policy files store) and the seed of its
+/// estimate at b0.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OnlineSettings {
+    /// The planner's settings.
+    pub planner: OnlineConfig,
+    /// The seed of the estimate at b0 (it draws numbers only for rollouts).
+    pub seed: u64,
+}
+
+impl OnlineSettings {
+    /// The planner with these settings, seed 0.
+    pub fn new(planner: OnlineConfig) -> Self {
+        OnlineSettings { planner, seed: 0 }
     }
 }
 
@@ -129,13 +169,15 @@ pub enum SolverKind {
     Sarsop(SearchConfig),
     /// Exact value iteration with incremental pruning (tiny models only).
     Exact(ExactConfig),
-    /// POMCP, the online planner.
+    /// POMCP, the particle-based online planner.
     Pomcp(PomcpSettings),
+    /// `online`: the belief-tree search with exact branching and heuristic leaves.
+    Online(OnlineSettings),
 }
 
 impl SolverKind {
     /// Every solver's name, in the catalog's order (the paper's three first).
-    pub const NAMES: [&'static str; 11] = [
+    pub const NAMES: [&'static str; 12] = [
         "qmdp",
         "mmdp",
         "belief-mdp",
@@ -146,6 +188,7 @@ impl SolverKind {
         "sarsop",
         "exact",
         "pomcp",
+        "online",
         "value-iteration",
     ];
 
@@ -163,6 +206,7 @@ impl SolverKind {
             SolverKind::Sarsop(_) => "sarsop",
             SolverKind::Exact(_) => "exact",
             SolverKind::Pomcp(_) => "pomcp",
+            SolverKind::Online(_) => "online",
         }
     }
 
@@ -181,6 +225,9 @@ impl SolverKind {
             "sarsop" => SolverKind::Sarsop(SearchConfig::default()),
             "exact" => SolverKind::Exact(ExactConfig::new()),
             "pomcp" => SolverKind::Pomcp(PomcpSettings::new(1000)),
+            "online" => SolverKind::Online(OnlineSettings::new(OnlineConfig::simulations(
+                ONLINE_DEFAULT_SIMULATIONS,
+            ))),
             _ => return None,
         })
     }
@@ -200,9 +247,10 @@ impl SolverKind {
         matches!(self, SolverKind::Sarsop(_))
     }
 
-    /// Whether the solver plans online (a policy file holds its settings, not a solution).
+    /// Whether the solver plans online (a policy file holds its settings, not a solution;
+    /// it needs no enumerated model: [`solve_online`] runs it on any [`OnlineModel`]).
     pub fn is_online(&self) -> bool {
-        matches!(self, SolverKind::Pomcp(_))
+        matches!(self, SolverKind::Pomcp(_) | SolverKind::Online(_))
     }
 
     /// The sweep order, for the solvers that sweep.
@@ -230,7 +278,7 @@ impl SolverKind {
 /// assert_eq!(spec.convergence.target, Target::Gap(1e-3));
 /// assert_eq!(spec.to_string(), "sarsop");
 /// assert!("sarsopp".parse::<SolverSpec>().is_err());
-/// assert_eq!(SolverKind::NAMES.len(), 11);
+/// assert_eq!(SolverKind::NAMES.len(), 12);
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SolverSpec {
@@ -370,6 +418,8 @@ pub enum SolvedPolicy {
     Mdp(MdpPolicy),
     /// POMCP, planning at every decision.
     Pomcp(PomcpPolicy),
+    /// `online`, planning at every decision.
+    Online(OnlinePolicy),
 }
 
 impl SolvedPolicy {
@@ -380,6 +430,7 @@ impl SolvedPolicy {
             SolvedPolicy::BeliefGrid(p) => p,
             SolvedPolicy::Mdp(p) => p,
             SolvedPolicy::Pomcp(p) => p,
+            SolvedPolicy::Online(p) => p,
         }
     }
 
@@ -396,6 +447,7 @@ impl SolvedPolicy {
     pub fn with_budget(self, budget: Budget) -> SolvedPolicy {
         match self {
             SolvedPolicy::Pomcp(p) => SolvedPolicy::Pomcp(p.with_budget(budget)),
+            SolvedPolicy::Online(p) => SolvedPolicy::Online(p.with_budget(budget)),
             other => other,
         }
     }
@@ -536,15 +588,94 @@ pub fn solve(
             started,
             observer,
         )),
-        SolverKind::Pomcp(settings) => {
-            let (policy, value_b0, stop) =
-                estimate_b0(model, settings.resolve(model), settings.seed, budget)?;
-            let solution = crate::core::run::Solution::new((), value_b0);
-            let termination = stop.map_or(TerminationReason::Online, Into::into);
-            let report = Report::of_solution("pomcp", c.target, termination, started, &solution);
-            (SolvedPolicy::Pomcp(policy), report)
+        SolverKind::Pomcp(_) | SolverKind::Online(_) => {
+            // The online planners see the explicit model with its bounds as heuristics.
+            let explicit: Arc<dyn OnlineModel> =
+                Arc::new(ExplicitModel::new(Arc::clone(model), budget)?);
+            return plan_online(spec, explicit, budget, started);
         }
     };
+    Ok(Solved {
+        spec: spec.clone(),
+        policy,
+        report,
+    })
+}
+
+/// The simulations per decision of `online` unless told otherwise.
+pub const ONLINE_DEFAULT_SIMULATIONS: u32 = 1000;
+
+/// Runs an online planner (`pomcp` or `online`) on any [`OnlineModel`], one that was never
+/// enumerated included: it checks the settings and estimates the value at b0 by planning at
+/// each initial belief with the seed of the settings; the policy plans at every decision.
+/// Refuses, naming the enumerated model, a solver that needs one.
+///
+/// ```
+/// use std::sync::Arc;
+/// use tandem_pomdp::{OnlineModel, parse_pomdp};
+/// use tandem_solvers::{Budget, ExplicitModel, SolverSpec, TerminationReason, solve_online};
+/// let tiger = parse_pomdp(
+///     "discount: 0.95 values: reward states: left right actions: listen open-left open-right
+///      observations: hear-left hear-right
+///      T: listen identity  T: open-left uniform  T: open-right uniform
+///      O: listen 0.85 0.15 0.15 0.85  O: open-left uniform  O: open-right uniform
+///      R: listen : * : * : * -1
+///      R: open-left : left : * : * -100  R: open-left : right : * : * 10
+///      R: open-right : left : * : * 10  R: open-right : right : * : * -100",
+/// )
+/// .unwrap();
+/// let model: Arc<dyn OnlineModel> =
+///     Arc::new(ExplicitModel::new(Arc::new(tiger), &Budget::unlimited()).unwrap());
+/// let spec: SolverSpec = "online".parse().unwrap();
+/// let solved = solve_online(&spec, model, &Budget::unlimited()).unwrap();
+/// assert_eq!(solved.report.termination, TerminationReason::Online);
+/// // A search over the belief tree finds more than listening forever (-20).
+/// assert!(solved.report.value_b0 > 0.0);
+/// ```
+pub fn solve_online(
+    spec: &SolverSpec,
+    model: Arc<dyn OnlineModel>,
+    budget: &Budget,
+) -> Result<Solved, SolverError> {
+    plan_online(spec, model, budget, Instant::now())
+}
+
+fn plan_online(
+    spec: &SolverSpec,
+    model: Arc<dyn OnlineModel>,
+    budget: &Budget,
+    started: Instant,
+) -> Result<Solved, SolverError> {
+    spec.check()?;
+    let c = &spec.convergence;
+    let (policy, value_b0, stop) = match &spec.solver {
+        SolverKind::Pomcp(settings) => {
+            let config = settings.resolve_online(&*model);
+            let (policy, value, stop) =
+                crate::online::pomcp::estimate_b0(model, config, settings.seed, budget)?;
+            (SolvedPolicy::Pomcp(policy), value, stop)
+        }
+        SolverKind::Online(settings) => {
+            let (policy, value, stop) = crate::online::belief_tree::estimate_b0(
+                model,
+                settings.planner.clone(),
+                settings.seed,
+                budget,
+            )?;
+            (SolvedPolicy::Online(policy), value, stop)
+        }
+        other => {
+            return Err(SolverError::Unsupported {
+                solver: other.name(),
+                reason: "it needs the enumerated model; of the solvers, only pomcp and online \
+                         plan on a model given by its belief-space step"
+                    .into(),
+            });
+        }
+    };
+    let solution = crate::core::run::Solution::new((), value_b0);
+    let termination = stop.map_or(TerminationReason::Online, Into::into);
+    let report = Report::of_solution(spec.name(), c.target, termination, started, &solution);
     Ok(Solved {
         spec: spec.clone(),
         policy,

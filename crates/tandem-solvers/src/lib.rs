@@ -2,7 +2,7 @@
 //! or a domain), and policy files: the paper's MDP value iteration, QMDP, MMDP and
 //! Freudenthal belief-grid MDP; the fast informed and blind bounds and the sawtooth bound;
 //! PBVI and Perseus; a SARSOP-style heuristic search with both bounds; exact value
-//! iteration with incremental pruning; and the online planner POMCP. Alpha vectors and
+//! iteration with incremental pruning; and the online planners `online` and POMCP. Alpha vectors and
 //! sawtooth points are kept per observed part x over x's hidden values, so mixed
 //! observability shrinks every belief to the hidden part.
 //!
@@ -20,7 +20,9 @@
 //! QMDP, MMDP), `grid` (the Freudenthal grid and the belief-MDP), `bounds` (FIB, blind,
 //! sawtooth, alpha-vector sets, the starting bounds), `point_based` (PBVI, Perseus), `search`
 //! (the SARSOP-style search), `exact` (incremental pruning on its private simplex), `online`
-//! (POMCP); then the catalog and [`policy_file`]. Every solver type is public too, for
+//! (`online`, a belief-tree search with exact branching, and POMCP, both on any
+//! [`tandem_pomdp::OnlineModel`]: [`solve_online`] runs them on models that were never
+//! enumerated); then the catalog and [`policy_file`]. Every solver type is public too, for
 //! callers who drive [`run`] themselves.
 //!
 //! Libraries never print and never touch the file system.
@@ -65,7 +67,8 @@ pub use bounds::blind::BlindBound;
 pub use bounds::fib::FastInformedBound;
 pub use bounds::sawtooth::Sawtooth;
 pub use catalog::{
-    PomcpSettings, Problem, Solved, SolvedPolicy, SolverKind, SolverSpec, UnknownSolver, solve,
+    ONLINE_DEFAULT_SIMULATIONS, OnlineSettings, PomcpSettings, Problem, Solved, SolvedPolicy,
+    SolverKind, SolverSpec, UnknownSolver, solve, solve_online,
 };
 pub use core::budget::{Budget, Stop};
 pub use core::run::{
@@ -83,7 +86,15 @@ pub use grid::freudenthal::{FreudenthalGrid, grid_vertices, simplex_vertices};
 pub use mdp::mmdp::{JointActionPolicy, Mmdp};
 pub use mdp::qmdp::{Qmdp, qmdp_policy};
 pub use mdp::value_iteration::{MdpPolicy, ValueIteration};
-pub use online::pomcp::{POMCP_MAX_DEPTH, POMCP_MAX_PARTICLES, Plan, PomcpConfig, PomcpPolicy};
+pub use online::belief_tree::{
+    DecisionBudget, ONLINE_DEFAULT_EXPLORATION, ONLINE_DEFAULT_TREE_BYTES, ONLINE_MAX_DEPTH,
+    OnlineConfig, OnlinePlan, OnlinePolicy,
+};
+pub use online::explicit::ExplicitModel;
+pub use online::pomcp::{
+    EXPLORATION_SHARE, POMCP_MAX_DEPTH, POMCP_MAX_PARTICLES, Plan, PomcpConfig, PomcpPolicy,
+    Rollout,
+};
 pub use point_based::pbvi::{Expansion, Pbvi, PbviConfig};
 pub use point_based::perseus::{Perseus, PerseusConfig};
 pub use search::{SarsopStyleSearch, SearchConfig, SearchStats};

@@ -32,13 +32,16 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use tandem_pomdp::hash::Checksum64;
-use tandem_pomdp::{AlphaVectorPolicy, AlphaVectors, Momdp};
+use tandem_pomdp::{AlphaVectorPolicy, AlphaVectors, Momdp, OnlineModel};
 
 use crate::catalog::{Solved, SolvedPolicy, SolverSpec};
+use crate::core::budget::Budget;
 use crate::grid::belief_mdp::{BeliefGridPolicy, BeliefGridValues};
 use crate::grid::freudenthal::grid_vertices;
 use crate::mdp::mmdp::JointActionPolicy;
 use crate::mdp::value_iteration::MdpPolicy;
+use crate::online::belief_tree::{OnlineConfig, OnlinePolicy};
+use crate::online::explicit::ExplicitModel;
 use crate::online::pomcp::{PomcpConfig, PomcpPolicy};
 
 /// The first bytes of every tandem policy file.
@@ -64,7 +67,9 @@ pub struct PolicyFile {
     pub solver: String,
     /// What was solved: the solver, its settings and its target.
     pub spec: SolverSpec,
-    /// The [`Momdp::fingerprint`] of the model the policy acts on.
+    /// The fingerprint of the model the policy acts on: [`Momdp::fingerprint`], or for an
+    /// online planner solved on a model given by its belief-space step,
+    /// [`OnlineModel::fingerprint`].
     pub fingerprint: u64,
     /// The policy.
     pub payload: PolicyPayload,
@@ -85,6 +90,59 @@ impl PolicyFile {
     /// The file of a solve's policy, for the model it was solved for.
     pub fn of_solved(solved: &Solved, model: &Momdp) -> Self {
         PolicyFile::new(&solved.spec, model, PolicyPayload::from(&solved.policy))
+    }
+
+    /// The file of an online planner's policy (from [`crate::solve_online`]) for the online
+    /// model it plans on.
+    pub fn of_online(solved: &Solved, model: &dyn OnlineModel) -> Self {
+        PolicyFile {
+            solver: solved.spec.name().to_string(),
+            spec: solved.spec.clone(),
+            fingerprint: model.fingerprint(),
+            payload: PolicyPayload::from(&solved.policy),
+        }
+    }
+
+    /// Whether the policy plans online (its payload holds settings, and it acts on any
+    /// online model with its fingerprint).
+    pub fn plans_online(&self) -> bool {
+        matches!(
+            self.payload,
+            PolicyPayload::Pomcp(_) | PolicyPayload::Online(_)
+        )
+    }
+
+    /// The policy of an online planner, ready to plan on `model` (a model given by its
+    /// belief-space step, which must be the one the file was solved for). Refuses, naming
+    /// the enumerated model, a policy that is not an online planner's.
+    pub fn into_online_policy(
+        self,
+        model: Arc<dyn OnlineModel>,
+    ) -> Result<SolvedPolicy, PolicyFileError> {
+        let fingerprint = model.fingerprint();
+        if self.fingerprint != fingerprint {
+            return Err(PolicyFileError::OtherModel {
+                file: self.fingerprint,
+                model: fingerprint,
+            });
+        }
+        let misfit = |e: crate::SolverError| PolicyFileError::DoesNotFit {
+            what: e.to_string(),
+        };
+        match self.payload {
+            PolicyPayload::Pomcp(config) => Ok(SolvedPolicy::Pomcp(
+                PomcpPolicy::on(model, config).map_err(misfit)?,
+            )),
+            PolicyPayload::Online(config) => Ok(SolvedPolicy::Online(
+                OnlinePolicy::new(model, config).map_err(misfit)?,
+            )),
+            other => Err(PolicyFileError::DoesNotFit {
+                what: format!(
+                    "it holds {}, which act on the enumerated model only",
+                    other.kind()
+                ),
+            }),
+        }
     }
 
     /// The policy, ready to act on `model` (which must be the model it was decoded for).
@@ -112,6 +170,14 @@ impl PolicyFile {
                     }
                 })?)
             }
+            PolicyPayload::Online(config) => {
+                let misfit = |e: crate::SolverError| PolicyFileError::DoesNotFit {
+                    what: e.to_string(),
+                };
+                let explicit =
+                    ExplicitModel::new(Arc::clone(model), &Budget::unlimited()).map_err(misfit)?;
+                SolvedPolicy::Online(OnlinePolicy::new(Arc::new(explicit), config).map_err(misfit)?)
+            }
         })
     }
 }
@@ -130,6 +196,8 @@ pub enum PolicyPayload {
     Mdp(MdpPolicy),
     /// POMCP's settings: the policy plans online, on the model it is loaded with.
     Pomcp(PomcpConfig),
+    /// `online`'s settings: the policy plans online, on the model it is loaded with.
+    Online(OnlineConfig),
 }
 
 impl PolicyPayload {
@@ -141,6 +209,7 @@ impl PolicyPayload {
             PolicyPayload::BeliefGrid(_) => "belief grid",
             PolicyPayload::Mdp(_) => "MDP greedy table",
             PolicyPayload::Pomcp(_) => "POMCP settings (online planner)",
+            PolicyPayload::Online(_) => "online planner settings",
         }
     }
 
@@ -179,6 +248,7 @@ impl PolicyPayload {
                 )
             }),
             PolicyPayload::Pomcp(config) => config.check().err().map(|e| e.to_string()),
+            PolicyPayload::Online(config) => config.check().err().map(|e| e.to_string()),
         }
     }
 }
@@ -191,6 +261,7 @@ impl From<&SolvedPolicy> for PolicyPayload {
             SolvedPolicy::BeliefGrid(p) => p.into(),
             SolvedPolicy::Mdp(p) => p.into(),
             SolvedPolicy::Pomcp(p) => p.into(),
+            SolvedPolicy::Online(p) => PolicyPayload::Online(p.config().clone()),
         }
     }
 }

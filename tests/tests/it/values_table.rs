@@ -4,7 +4,11 @@
 //! shortest round-trip formatting, so the table compares bit for bit.
 //!
 //! Iterative solvers run to a fixed iteration cap or their own convergence, never to a time
-//! limit, so the table is the same on any machine.
+//! limit, and the online planners to a fixed number of simulations, so the table is the same
+//! on any machine. (The pomcp rows changed once since the table was recorded, with POMCP's
+//! defaults: exact expected rewards at its nodes, the blind policy's values and actions in
+//! its rollouts and a quarter of the reward range as its exploration constant, in place of
+//! sampled rewards, uniform random rollouts and the whole range.)
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -12,8 +16,8 @@ use std::sync::Arc;
 use tandem_model::{DomainModel, Scenario};
 use tandem_pomdp::{Momdp, parse_pomdp};
 use tandem_solvers::{
-    BeliefMdpConfig, Budget, PomcpSettings, Problem, Report, SolverError, SolverKind, SolverSpec,
-    Sweep, Target, solve,
+    BeliefMdpConfig, Budget, OnlineConfig, OnlineSettings, PomcpSettings, Problem, Report,
+    SolverError, SolverKind, SolverSpec, Sweep, Target, solve,
 };
 use tandem_testkit::solving::{pbvi, perseus, spec, with_sweep};
 use tandem_testkit::{REFERENCES, shared_pomdp};
@@ -76,6 +80,12 @@ fn table_of(problem: &Problem, rows: &mut BTreeMap<String, String>, name: &str) 
     let mut pomcp = PomcpSettings::new(300);
     pomcp.seed = 5;
     put("pomcp", SolverSpec::new(SolverKind::Pomcp(pomcp)));
+    put(
+        "online",
+        SolverSpec::new(SolverKind::Online(OnlineSettings::new(
+            OnlineConfig::simulations(300),
+        ))),
+    );
 }
 
 #[test]

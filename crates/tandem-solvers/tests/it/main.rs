@@ -6,6 +6,7 @@ mod common;
 mod exact;
 mod framework;
 mod mmdp;
+mod online;
 mod point_based;
 mod policy_files;
 mod pomcp;

@@ -28,7 +28,7 @@ fn planner(simulations: u32) -> PomcpPolicy {
 #[test]
 fn a_seed_fixes_the_plan_and_the_root_counts_every_simulation() {
     let p = planner(3000);
-    let b0 = p.model().initial_belief().unwrap();
+    let b0 = tiger().initial_belief().unwrap();
     let a = p.plan(&b0, &mut ChaCha8Rng::seed_from_u64(5));
     let b = p.plan(&b0, &mut ChaCha8Rng::seed_from_u64(5));
     assert_eq!(a, b);
@@ -43,7 +43,8 @@ fn a_seed_fixes_the_plan_and_the_root_counts_every_simulation() {
 fn the_solve_step_plans_at_b0_with_its_seed() {
     let model = Arc::new(tiger());
     let config = PomcpConfig::for_model(&model, 500);
-    assert_eq!(config.exploration, 110.0);
+    // A quarter of the reward range, 10 - (-100).
+    assert_eq!(config.exploration, 27.5);
     assert_eq!(config.max_depth, 90);
     let mut settings = PomcpSettings::new(500);
     settings.seed = 3;
@@ -83,7 +84,7 @@ fn a_decision_stops_early_when_its_budget_says_so_and_still_acts() {
     // stops the decision at its first look at the budget, with the few simulations done.
     let p = planner(100_000_000)
         .with_budget(Budget::unlimited().with_interrupt(Arc::new(AtomicBool::new(true))));
-    let b0 = p.model().initial_belief().unwrap();
+    let b0 = tiger().initial_belief().unwrap();
     let budget = Budget::unlimited().with_interrupt(Arc::new(AtomicBool::new(true)));
     let (plan, stop) = p.plan_within(&b0, &mut ChaCha8Rng::seed_from_u64(1), &budget);
     assert_eq!(stop, Some(Stop::Interrupted));
