@@ -15,6 +15,11 @@
 //!   semantics as the MOMDP and without a state space, for planners on scenarios far too
 //!   large to enumerate. The hidden part is small (k + 1 values, an [`IntentionDist`] on
 //!   the stack) even when x has astronomically many values.
+//! - **Planning**: [`DomainPlanner`] is the generative model as online planners see it
+//!   (`tandem_pomdp::OnlineModel`): the exact belief-space step, a heuristic value from a
+//!   conflict-free relaxation of the mission ([`Relaxation`]) and the greedy robot's action
+//!   ([`GreedyRobot`], the hand-written baseline) as its default, so that tandem-solvers'
+//!   `online` and POMCP plan on scenarios that are never enumerated.
 //!
 //! # Limits
 //!
@@ -60,6 +65,9 @@ mod build;
 mod domain;
 pub mod embedded;
 mod generative;
+pub mod greedy;
+#[cfg(target_pointer_width = "64")]
+mod planning;
 mod scenario;
 mod size;
 mod space;
@@ -68,6 +76,9 @@ mod state;
 pub use build::{ACTIONS, BuildError, DomainModel, ModelStats, action_names};
 pub use domain::{Domain, IntentionDist, MAX_LABELS};
 pub use generative::{Generative, State, StateError, Step, Successor, Successors};
+pub use greedy::{GreedyRobot, greedy_action};
+#[cfg(target_pointer_width = "64")]
+pub use planning::{DomainPlanner, Relaxation, belief_of};
 pub use scenario::{
     Cell, HumanModelParams, MAX_OBJECTS, MAX_SIDE, Rewards, Scenario, ScenarioError,
 };

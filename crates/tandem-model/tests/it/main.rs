@@ -5,6 +5,7 @@ mod family;
 mod generative;
 mod model;
 mod packing;
+mod planning;
 mod properties;
 mod scenario;
 mod size;
