@@ -1,6 +1,7 @@
 //! The simulation loop of tandem, written once: a robot policy acts in a [`World`] (the
-//! arranging-objects mission with a simulated human, or any model sampled through its
-//! generative step), its belief is updated only from what it sees, and each episode's
+//! arranging-objects mission with a simulated human, with the belief tracked in the
+//! enumerated model or, for scenarios never enumerated, through the generative model; or
+//! any model sampled through its generative step), its belief is updated only from what it sees, and each episode's
 //! events and returns are recorded. Batches run in parallel with rayon and give the same
 //! numbers on 1 thread or 16: episode i draws from its own `rand_chacha` streams, derived
 //! from (batch seed, i), and results are gathered in episode order.
@@ -18,6 +19,8 @@ use tandem_model::{Event, Events};
 use tandem_pomdp::{BeliefError, Policy};
 
 pub use stats::{Stat, Summary, Z95, Z99, mean_interval};
+#[cfg(target_pointer_width = "64")]
+pub use world::GenerativeWorld;
 pub use world::{DomainView, DomainWorld, ModelWorld, Outcome, Start, World, event_names};
 
 /// Why a simulation stopped with an error.
@@ -91,7 +94,8 @@ pub struct TraceStep {
     pub t: u32,
     /// The true state before the step (domain worlds).
     pub state: Option<DomainView>,
-    /// The MOMDP index of the observed part before the step.
+    /// The observed part before the step, as the world numbers it (the MOMDP's index; in a
+    /// generative world, the packed x).
     pub observed: usize,
     /// The robot's belief before the step: (hidden value, probability).
     pub belief: Vec<(String, f64)>,
@@ -148,7 +152,7 @@ pub fn run_episode<W: World + ?Sized>(
 ) -> Result<(EpisodeMetrics, Option<Trace>), SimError> {
     let (mut world_rng, mut robot_rng) = episode_rngs(seed, index);
     let start = world.reset(&mut world_rng)?;
-    let gamma = world.model().discount();
+    let gamma = world.discount();
     let mut belief = start.belief;
     let mut buffer: Vec<f64> = Vec::with_capacity(belief.probs().len());
     let mut metrics = EpisodeMetrics::default();
@@ -181,10 +185,7 @@ pub fn run_episode<W: World + ?Sized>(
             });
         }
         let mut probs = std::mem::take(&mut buffer);
-        match world
-            .model()
-            .update_into(&belief, action, out.observed, out.observation, &mut probs)
-        {
+        match world.update(&belief, action, &out, &mut probs) {
             Ok(_) => {
                 let old = std::mem::replace(
                     &mut belief,

@@ -1,19 +1,22 @@
 //! Worlds: what the robot acts in. The domain world holds the true state and a human agent
-//! and steps with the domain's own step function; the model world samples any `Momdp`
+//! and steps with the domain's own step function, the robot tracking its belief in the
+//! enumerated MOMDP; the generative world does the same without any enumeration, tracking
+//! the belief through the domain's generative model (for scenarios too large to enumerate,
+//! and for policies that plan on the generative model); the model world samples any `Momdp`
 //! (a `.pomdp` file, say) through its generative step.
 
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use tandem_humans::Human;
-use tandem_model::{Action, DomainModel, Event, Events, Intention, Observed, Status};
-use tandem_pomdp::{Belief, Momdp};
+use tandem_model::{Action, Domain, DomainModel, Event, Events, Intention, Observed, Status};
+use tandem_pomdp::{Belief, BeliefError, Momdp};
 
 use crate::SimError;
 
 /// The start of an episode: the observed part the robot sees and its belief.
 #[derive(Clone, Debug)]
 pub struct Start {
-    /// The MOMDP index of x0.
+    /// x0, as the world numbers it (the MOMDP index; in a generative world, the packed x).
     pub observed: usize,
     /// The robot's initial belief over x0's hidden values.
     pub belief: Belief,
@@ -22,7 +25,7 @@ pub struct Start {
 /// What one step produced.
 #[derive(Clone, Copy, Debug)]
 pub struct Outcome {
-    /// The MOMDP index of the x' the robot sees.
+    /// The x' the robot sees, as the world numbers it.
     pub observed: usize,
     /// The observation z it receives.
     pub observation: usize,
@@ -55,14 +58,25 @@ pub struct DomainView {
 
 /// Something the robot acts in, one episode at a time.
 pub trait World {
-    /// The model the robot plans with and tracks its belief in.
-    fn model(&self) -> &Momdp;
+    /// The discount of the returns.
+    fn discount(&self) -> f64;
 
     /// Starts an episode.
     fn reset(&mut self, rng: &mut ChaCha8Rng) -> Result<Start, SimError>;
 
     /// Applies the robot's action.
     fn step(&mut self, action: usize, rng: &mut ChaCha8Rng) -> Result<Outcome, SimError>;
+
+    /// The robot's belief after `action` from `belief` and the step's `outcome` (x' and z
+    /// only: what the robot saw), written into `out`; returns the outcome's probability
+    /// under the robot's model, or `BeliefError::ImpossibleObservation` if it has none.
+    fn update(
+        &self,
+        belief: &Belief,
+        action: usize,
+        outcome: &Outcome,
+        out: &mut Vec<f64>,
+    ) -> Result<f64, BeliefError>;
 
     /// The belief to restart from at x' when the robot's model gave the step probability 0.
     fn fallback_belief(&self, observed: usize) -> Belief;
@@ -76,8 +90,23 @@ pub trait World {
     fn hidden_names(&self, observed: usize) -> Vec<String>;
 
     /// Names of the robot's actions.
-    fn action_name(&self, action: usize) -> String {
-        self.model().actions().name(action)
+    fn action_name(&self, action: usize) -> String;
+}
+
+/// The true state of a domain world, for traces.
+fn domain_view(d: &Domain, x: Observed, human: &dyn Human) -> DomainView {
+    let k = d.objects();
+    let cell = |c: u16| {
+        let (x, y) = d.cell_xy(c);
+        [x, y]
+    };
+    DomainView {
+        robot: cell(x.robot()),
+        human: cell(x.human()),
+        robot_load: x.robot_load(k),
+        human_load: x.human_load(k),
+        objects: (0..k).map(|i| x.status(i)).collect(),
+        human_intention: human.intention().name(),
     }
 }
 
@@ -107,8 +136,23 @@ impl<'a> DomainWorld<'a> {
 }
 
 impl World for DomainWorld<'_> {
-    fn model(&self) -> &Momdp {
+    fn discount(&self) -> f64 {
+        self.momdp.discount()
+    }
+
+    fn update(
+        &self,
+        belief: &Belief,
+        action: usize,
+        outcome: &Outcome,
+        out: &mut Vec<f64>,
+    ) -> Result<f64, BeliefError> {
         self.momdp
+            .update_into(belief, action, outcome.observed, outcome.observation, out)
+    }
+
+    fn action_name(&self, action: usize) -> String {
+        self.momdp.actions().name(action)
     }
 
     fn reset(&mut self, rng: &mut ChaCha8Rng) -> Result<Start, SimError> {
@@ -164,20 +208,7 @@ impl World for DomainWorld<'_> {
     }
 
     fn view(&self) -> Option<DomainView> {
-        let d = self.domain.domain();
-        let k = d.objects();
-        let cell = |c: u16| {
-            let (x, y) = d.cell_xy(c);
-            [x, y]
-        };
-        Some(DomainView {
-            robot: cell(self.x.robot()),
-            human: cell(self.x.human()),
-            robot_load: self.x.robot_load(k),
-            human_load: self.x.human_load(k),
-            objects: (0..k).map(|i| self.x.status(i)).collect(),
-            human_intention: self.human.intention().name(),
-        })
+        Some(domain_view(self.domain.domain(), self.x, &*self.human))
     }
 
     fn hidden_names(&self, observed: usize) -> Vec<String> {
@@ -208,8 +239,23 @@ impl<'a> ModelWorld<'a> {
 }
 
 impl World for ModelWorld<'_> {
-    fn model(&self) -> &Momdp {
+    fn discount(&self) -> f64 {
+        self.model.discount()
+    }
+
+    fn update(
+        &self,
+        belief: &Belief,
+        action: usize,
+        outcome: &Outcome,
+        out: &mut Vec<f64>,
+    ) -> Result<f64, BeliefError> {
         self.model
+            .update_into(belief, action, outcome.observed, outcome.observation, out)
+    }
+
+    fn action_name(&self, action: usize) -> String {
+        self.model.actions().name(action)
     }
 
     fn reset(&mut self, rng: &mut ChaCha8Rng) -> Result<Start, SimError> {
@@ -250,6 +296,147 @@ impl World for ModelWorld<'_> {
             .states_of(observed)
             .map(|s| self.model.states().name(s))
             .collect()
+    }
+}
+
+/// The arranging-objects mission with a simulated human, without enumeration: the true
+/// state, the human and `Domain::resolve` as in [`DomainWorld`] (the same draws from the
+/// same streams, so both worlds meet the same human), the robot's belief tracked exactly
+/// through `tandem_model::Generative::update`. Beliefs are in the numbering of
+/// `tandem_model::DomainPlanner`: x by its packed value, intention labels `0..=k`; so the
+/// policies that act here are those that plan on that model (`online`, POMCP on it, the
+/// greedy robot). On 64-bit targets only, as that numbering.
+#[cfg(target_pointer_width = "64")]
+pub struct GenerativeWorld<'a> {
+    generative: &'a tandem_model::Generative,
+    human: Box<dyn Human>,
+    x: Observed,
+}
+
+#[cfg(target_pointer_width = "64")]
+impl<'a> GenerativeWorld<'a> {
+    /// A world over a generative model, with this human.
+    pub fn new(generative: &'a tandem_model::Generative, human: Box<dyn Human>) -> Self {
+        GenerativeWorld {
+            x: generative.domain().initial(),
+            generative,
+            human,
+        }
+    }
+
+    /// The true observed part now.
+    pub fn state(&self) -> Observed {
+        self.x
+    }
+}
+
+#[cfg(target_pointer_width = "64")]
+impl World for GenerativeWorld<'_> {
+    fn discount(&self) -> f64 {
+        self.generative.domain().scenario().discount
+    }
+
+    fn reset(&mut self, rng: &mut ChaCha8Rng) -> Result<Start, SimError> {
+        let d = self.generative.domain();
+        let (x, b) = self.generative.initial();
+        self.x = x;
+        self.human.reset(d, x, rng);
+        let belief = tandem_model::belief_of(x, &b, d.objects());
+        Ok(Start {
+            observed: belief.observed(),
+            belief,
+        })
+    }
+
+    fn step(&mut self, action: usize, rng: &mut ChaCha8Rng) -> Result<Outcome, SimError> {
+        let d = self.generative.domain();
+        let g = self.human.intention();
+        let a_h = self.human.act(d, self.x, rng);
+        let (next, events) = d.resolve(self.x, g, Action::from_index(action), a_h);
+        self.human.observe(d, next, rng);
+        self.x = next;
+        Ok(Outcome {
+            observed: next.key() as usize,
+            observation: 0,
+            reward: d.reward(events),
+            events,
+            human_action: Some(a_h),
+            done: d.is_terminal(next),
+        })
+    }
+
+    fn update(
+        &self,
+        belief: &Belief,
+        action: usize,
+        outcome: &Outcome,
+        out: &mut Vec<f64>,
+    ) -> Result<f64, BeliefError> {
+        let k = self.generative.objects();
+        let mut b = [0.0; tandem_model::MAX_LABELS];
+        for (q, &p) in b.iter_mut().zip(belief.probs()) {
+            *q = p;
+        }
+        let mut next = [0.0; tandem_model::MAX_LABELS];
+        let x = Observed::from_key(belief.observed() as u64);
+        let x_next = Observed::from_key(outcome.observed as u64);
+        let p = self
+            .generative
+            .update(x, &b, Action::from_index(action), x_next, &mut next);
+        if p <= 0.0 {
+            return Err(BeliefError::ImpossibleObservation {
+                action,
+                observed: outcome.observed,
+                observation: outcome.observation,
+            });
+        }
+        out.clear();
+        out.extend_from_slice(&next[..=k]);
+        Ok(p)
+    }
+
+    fn fallback_belief(&self, observed: usize) -> Belief {
+        // The model's prior at x': the redraw there (over the intentions x' allows).
+        let d = self.generative.domain();
+        let x = Observed::from_key(observed as u64);
+        let k = d.objects();
+        let mut prior = d.redraw(x);
+        let allowed = d.consistent_intentions(x);
+        let mut total = 0.0;
+        for (label, p) in prior.iter_mut().enumerate().take(k + 1) {
+            if allowed & (1 << label) == 0 {
+                *p = 0.0;
+            }
+            total += *p;
+        }
+        if total > 0.0 {
+            prior.iter_mut().for_each(|p| *p /= total);
+        } else {
+            let n = allowed.count_ones() as f64;
+            for (label, p) in prior.iter_mut().enumerate().take(k + 1) {
+                *p = if allowed & (1 << label) != 0 {
+                    1.0 / n
+                } else {
+                    0.0
+                };
+            }
+        }
+        tandem_model::belief_of(x, &prior, k)
+    }
+
+    fn view(&self) -> Option<DomainView> {
+        Some(domain_view(self.generative.domain(), self.x, &*self.human))
+    }
+
+    fn hidden_names(&self, _observed: usize) -> Vec<String> {
+        let k = self.generative.objects();
+        (0..=k)
+            .map(|label| Intention::from_label(label, k).name())
+            .collect()
+    }
+
+    fn action_name(&self, action: usize) -> String {
+        Action::from_index(action).name().to_string()
     }
 }
 

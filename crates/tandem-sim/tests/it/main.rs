@@ -1,3 +1,4 @@
 //! The integration tests of this crate, one module per feature, linked as one binary.
 
+mod generative_world;
 mod sim;
