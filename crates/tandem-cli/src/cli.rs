@@ -21,6 +21,24 @@ pub enum SweepArg {
     Jacobi,
 }
 
+/// What POMCP takes from the model beyond its sampled steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RolloutArg {
+    /// Exact expected rewards, and the model's actions and values in rollouts (its bounds,
+    /// for a .pomdp file).
+    Model,
+    /// Sampled rewards, uniform random rollouts, 0 after the last step (the paper's).
+    Uniform,
+}
+
+/// The hand-written robots `simulate` and `watch` can run instead of a policy file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BaselineArg {
+    /// The nearest floor object that is not the human's most likely intention, then the
+    /// box (scenarios only; plans nothing, enumerates nothing).
+    Greedy,
+}
+
 /// The formats `tandem export` writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ExportFormat {
@@ -186,8 +204,8 @@ pub struct SolveArgs {
 #[derive(Clone, Debug, Args)]
 pub struct SolverArgs {
     /// The solver: qmdp, mmdp (scenarios only), belief-mdp, fib, blind, pbvi, perseus,
-    /// sarsop, exact (tiny models only), pomcp (plans online when simulated) or
-    /// value-iteration.
+    /// sarsop, exact (tiny models only), pomcp or online (both plan online when simulated,
+    /// and never enumerate a scenario) or value-iteration.
     #[arg(
         long,
         value_name = "NAME",
@@ -195,8 +213,8 @@ pub struct SolverArgs {
         hide_possible_values = true
     )]
     pub solver: String,
-    /// The seed of pbvi's and perseus's exploration and of pomcp's estimate at b0
-    /// [default: 0].
+    /// The seed of pbvi's and perseus's exploration and of pomcp's and online's estimate at
+    /// b0 [default: 0].
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
     /// Belief points: pbvi grows its set to at most N, perseus collects N [default: 1000].
@@ -206,21 +224,37 @@ pub struct SolverArgs {
     /// `%` (as in 1e-3 or 1%) [default: 1e-3].
     #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub target_gap: Option<TargetGap>,
-    /// pomcp: simulations per decision [default: 1000].
-    #[arg(long, value_name = "N")]
+    /// pomcp and online: simulations per decision, the same plan for the same seed
+    /// [default: 1000].
+    #[arg(long, value_name = "N", conflicts_with = "time_per_step")]
     pub simulations: Option<u32>,
+    /// online: plan for MS milliseconds per decision instead (anytime; results then depend
+    /// on the machine and its load, and are not reproducible).
+    #[arg(long, value_name = "MS")]
+    pub time_per_step: Option<u64>,
     /// pomcp: states drawn from the belief at each decision [default: the simulations].
     #[arg(long, value_name = "N")]
     pub particles: Option<u32>,
-    /// pomcp: the most steps a simulation takes [default: until γ^t < 0.01, at most 1000].
+    /// pomcp and online: the most steps a simulation takes [default: until γ^t < 0.01, at
+    /// most 1000].
     #[arg(long, value_name = "D")]
     pub depth: Option<u32>,
-    /// pomcp: the most steps of a random rollout from a new node [default: the depth].
+    /// pomcp and online: the most steps of a rollout from a new node before its value is
+    /// taken [default: 0, the model's value at once; pomcp's uniform rollouts: the depth].
     #[arg(long, value_name = "D")]
     pub rollout_depth: Option<u32>,
-    /// pomcp: the UCB1 exploration constant [default: max R - min R of the model].
+    /// pomcp: model (the model's exact expected rewards, its actions and values in
+    /// rollouts) or uniform (sampled rewards, random rollouts) [default: model].
+    #[arg(long, value_name = "KIND", value_enum, hide_possible_values = true)]
+    pub rollout: Option<RolloutArg>,
+    /// The UCB1 exploration constant; pomcp: absolute [default: (max R - min R) / 4 of the
+    /// model]; online: relative to max R - min R [default: 0.1].
     #[arg(long, value_name = "C", allow_negative_numbers = true)]
     pub exploration: Option<f64>,
+    /// online: the most memory one decision's search tree may take, e.g. 64M [default:
+    /// 256MiB].
+    #[arg(long, value_name = "SIZE", value_parser = parse_bytes)]
+    pub decision_memory: Option<u64>,
 }
 
 impl SolverArgs {
@@ -232,10 +266,13 @@ impl SolverArgs {
             points: None,
             target_gap: None,
             simulations: None,
+            time_per_step: None,
             particles: None,
             depth: None,
             rollout_depth: None,
+            rollout: None,
             exploration: None,
+            decision_memory: None,
         }
     }
 }
@@ -247,8 +284,17 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// The policy file (from `tandem solve`).
-    #[arg(long, value_name = "POLICY")]
-    pub policy: PathBuf,
+    #[arg(long, value_name = "POLICY", required_unless_present = "baseline")]
+    pub policy: Option<PathBuf>,
+    /// Instead of a policy file, a hand-written robot: greedy (scenarios only).
+    #[arg(
+        long,
+        value_name = "ROBOT",
+        value_enum,
+        conflicts_with = "policy",
+        hide_possible_values = true
+    )]
+    pub baseline: Option<BaselineArg>,
     /// The human: random, closest-first, model, fickle or fickle:P (scenarios only).
     #[arg(long, value_name = "H")]
     pub human: Option<HumanKind>,
@@ -309,8 +355,17 @@ pub struct WatchArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// The policy file (from `tandem solve`).
-    #[arg(long, value_name = "POLICY")]
-    pub policy: PathBuf,
+    #[arg(long, value_name = "POLICY", required_unless_present = "baseline")]
+    pub policy: Option<PathBuf>,
+    /// Instead of a policy file, a hand-written robot: greedy (scenarios only).
+    #[arg(
+        long,
+        value_name = "ROBOT",
+        value_enum,
+        conflicts_with = "policy",
+        hide_possible_values = true
+    )]
+    pub baseline: Option<BaselineArg>,
     /// The human: random, closest-first, model, fickle or fickle:P (scenarios only).
     #[arg(long, value_name = "H")]
     pub human: Option<HumanKind>,

@@ -10,19 +10,24 @@ use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use serde_json::{Value, json};
 use tandem_humans::HumanKind;
+use tandem_model::GreedyRobot;
 use tandem_model::Scenario;
 use tandem_pomdp::Policy;
 use tandem_sim::{
-    BatchConfig, BatchResult, DomainWorld, ModelWorld, Stat, Summary, run_batch, run_episode,
+    BatchConfig, BatchResult, DomainWorld, GenerativeWorld, ModelWorld, Stat, Summary, run_batch,
+    run_episode,
 };
 use tandem_solvers::{Report, SolverKind, Target, TerminationReason};
 
 use crate::UsageError;
+use crate::cli::{BaselineArg, SolverArgs, SweepArg};
 use crate::cli::{
     Command, ExportArgs, InfoArgs, ModelArgs, RunArgs, SimulateArgs, SolveArgs, WatchArgs,
 };
-use crate::cli::{SolverArgs, SweepArg};
-use crate::load::{Limits, Model, human_bytes, load_model, load_policy, save_policy, write_atomic};
+use crate::load::{
+    Enumerate, Limits, Model, human_bytes, load_model, load_model_and_policy, load_model_as,
+    save_policy, write_atomic,
+};
 use crate::progress::{episodes_bar, spinner};
 use crate::render;
 use crate::solve::{RunFlags, plan, run_solver};
@@ -41,13 +46,14 @@ pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     }
 }
 
+fn limits(args: &ModelArgs) -> Limits {
+    Limits {
+        max_bytes: args.max_memory,
+    }
+}
+
 fn model(args: &ModelArgs) -> Result<Model> {
-    load_model(
-        args.model.as_deref(),
-        Limits {
-            max_bytes: args.max_memory,
-        },
-    )
+    load_model(args.model.as_deref(), limits(args))
 }
 
 /// Runs `f` on a pool of `threads` workers, or on the global pool.
@@ -102,8 +108,15 @@ fn scenario(name: &str) -> Result<ExitCode> {
 }
 
 fn info(args: InfoArgs) -> Result<ExitCode> {
-    let model = model(&args.model)?;
-    let m = model.momdp();
+    let model = load_model_as(
+        args.model.model.as_deref(),
+        limits(&args.model),
+        Enumerate::IfItFits,
+    )?;
+    if let Model::Generative { planner, stats, .. } = &model {
+        return info_unenumerated(&model, planner.generative().domain(), stats, args.json);
+    }
+    let m = model.momdp()?;
     let mmdp_states = model.domain().map(|d| d.mmdp().num_states());
     if args.json {
         let mut v = json!({
@@ -141,6 +154,63 @@ fn info(args: InfoArgs) -> Result<ExitCode> {
         rows.push(("MMDP states", n.to_string()));
     }
     print!("{}", render::pairs(&rows));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `info` for a scenario too large to enumerate: its sizes from upper bounds computed
+/// without enumerating.
+fn info_unenumerated(
+    model: &Model,
+    domain: &tandem_model::Domain,
+    stats: &tandem_model::ScenarioStats,
+    json: bool,
+) -> Result<ExitCode> {
+    let discount = domain.scenario().discount;
+    if json {
+        print_json(&json!({
+            "model": model.label(),
+            "kind": "scenario",
+            "enumerated": false,
+            "cells": stats.cells,
+            "objects": stats.objects,
+            "hidden_values": stats.hidden_values,
+            "observed_states_bound": stats.observed_bound,
+            "states_bound": stats.states_bound,
+            "transitions_bound": stats.transitions_bound,
+            "bytes_bound": stats.momdp_bytes_bound,
+            "actions": tandem_model::ACTIONS,
+            "discount": discount,
+        }))?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("{}", model.label());
+    print!("{}", render::scenario_grid(domain));
+    println!("R robot start, H human start, (i) object i, [B] box, ### wall");
+    let rows = vec![
+        ("cells", stats.cells.to_string()),
+        ("objects", stats.objects.to_string()),
+        ("hidden values per x", stats.hidden_values.to_string()),
+        (
+            "observed parts |X|",
+            format!("at most {}", stats.observed_bound),
+        ),
+        ("states |S|", format!("at most {}", stats.states_bound)),
+        (
+            "transitions",
+            format!("at most {}", stats.transitions_bound),
+        ),
+        (
+            "memory if enumerated",
+            format!("at most {}", human_bytes(stats.momdp_bytes_bound)),
+        ),
+        ("actions", tandem_model::ACTIONS.to_string()),
+        ("discount", discount.to_string()),
+    ];
+    print!("{}", render::pairs(&rows));
+    println!(
+        "not enumerated (above --max-memory): plan online with `--solver online`, or run \
+         `--baseline greedy`"
+    );
     Ok(ExitCode::SUCCESS)
 }
 
@@ -197,7 +267,10 @@ const MAX_VALUE: f64 = 1e300;
 
 /// Refuses a model whose discounted values could overflow.
 fn check_values(model: &Model) -> Result<()> {
-    let m = model.momdp();
+    // A scenario's rewards are validated constants; only an explicit model can overflow.
+    let Ok(m) = model.momdp() else {
+        return Ok(());
+    };
     let bound = m.value_bound();
     if m.discount() < 1.0 && bound > MAX_VALUE {
         let (lo, hi) = m.reward_range();
@@ -218,8 +291,6 @@ fn check_values(model: &Model) -> Result<()> {
 }
 
 fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
-    let model = model(&args.model)?;
-    check_values(&model)?;
     let flags = RunFlags {
         epsilon: args.epsilon,
         max_iterations: args.max_iterations,
@@ -229,11 +300,22 @@ fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode
         resolution: args.resolution,
     };
     let plan = plan(&args.solver, &flags, Arc::clone(&interrupt))?;
+    // The online planners never enumerate a scenario: they plan on its generative model.
+    let enumerate = if plan.spec.solver.is_online() {
+        Enumerate::Never
+    } else {
+        Enumerate::Always
+    };
+    let model = load_model_as(args.model.model.as_deref(), limits(&args.model), enumerate)?;
+    check_values(&model)?;
     crate::keep_results_on_interrupt();
     let bar = spinner(&format!("solving {} with {}", model.label(), plan.spec));
     let solved = with_threads(args.threads, || run_solver(&model, &plan, &bar))??;
     bar.finish_and_clear();
-    let file = tandem_solvers::policy_file::PolicyFile::of_solved(&solved, model.momdp());
+    let file = match model.planner() {
+        Some(p) => tandem_solvers::policy_file::PolicyFile::of_online(&solved, &**p),
+        None => tandem_solvers::policy_file::PolicyFile::of_solved(&solved, model.momdp()?),
+    };
     let bytes = save_policy(&args.output, &file)?;
     let report = &solved.report;
     let interrupted = report.termination == TerminationReason::Interrupted;
@@ -286,10 +368,10 @@ fn horizon(flag: Option<u32>, model: &Model) -> Result<u32> {
         }
         return Ok(h);
     }
-    match model.domain() {
-        Some(d) => Ok(d.domain().scenario().horizon),
+    match model.semantics() {
+        Some(d) => Ok(d.scenario().horizon),
         None => {
-            let g = model.momdp().discount();
+            let g = model.momdp()?.discount();
             if g >= 1.0 {
                 return Err(UsageError(format!(
                     "{} is undiscounted: give --horizon",
@@ -307,12 +389,12 @@ fn horizon(flag: Option<u32>, model: &Model) -> Result<u32> {
 
 /// Checks `--human` against the kind of model.
 fn human_for(model: &Model, human: Option<HumanKind>) -> Result<Option<HumanKind>> {
-    match (model.domain(), human) {
-        (Some(_), None) => Err(UsageError(
+    match (model.is_scenario(), human) {
+        (true, None) => Err(UsageError(
             "--human is required for a scenario: random, closest-first, model or fickle".into(),
         )
         .into()),
-        (None, Some(_)) => Err(UsageError(format!(
+        (false, Some(_)) => Err(UsageError(format!(
             "--human applies to scenarios only; {} is a plain POMDP with no human",
             model.label()
         ))
@@ -330,23 +412,61 @@ fn batch(
     interrupt: &AtomicBool,
 ) -> Result<BatchResult> {
     let progress = |n: u64| bar.set_position(n);
-    let result = match (model.domain(), human) {
-        (Some(d), Some(h)) => run_batch(
-            || DomainWorld::new(d, model.momdp(), h.build()),
+    let result = match (model, human) {
+        (Model::Generative { planner, .. }, Some(h)) => run_batch(
+            || GenerativeWorld::new(planner.generative(), h.build()),
             policy,
             config,
             &progress,
             Some(interrupt),
         )?,
-        _ => run_batch(
-            || ModelWorld::new(model.momdp()),
+        (Model::Scenario { domain, momdp, .. }, Some(h)) => run_batch(
+            || DomainWorld::new(domain, momdp, h.build()),
             policy,
             config,
             &progress,
             Some(interrupt),
         )?,
+        _ => {
+            let momdp = model.momdp()?;
+            run_batch(
+                || ModelWorld::new(momdp),
+                policy,
+                config,
+                &progress,
+                Some(interrupt),
+            )?
+        }
     };
     Ok(result)
+}
+
+/// The robot of `simulate` and `watch`: a policy file, or a hand-written baseline, with
+/// the model it acts in (a baseline never enumerates the scenario) and its name.
+fn robot(
+    args: &ModelArgs,
+    policy: Option<&std::path::Path>,
+    baseline: Option<BaselineArg>,
+    interrupt: &Arc<AtomicBool>,
+) -> Result<(Model, Box<dyn Policy>, String)> {
+    if let Some(BaselineArg::Greedy) = baseline {
+        let model = load_model_as(args.model.as_deref(), limits(args), Enumerate::Never)?;
+        let Some(planner) = model.planner() else {
+            return Err(UsageError(format!(
+                "--baseline greedy needs a scenario; {} is a plain POMDP",
+                model.label()
+            ))
+            .into());
+        };
+        let greedy = GreedyRobot::new(Arc::new(planner.generative().clone()));
+        return Ok((model, Box::new(greedy), "greedy".to_string()));
+    }
+    let path = policy.expect("clap requires --policy without --baseline");
+    let (model, file, policy) = load_model_and_policy(args.model.as_deref(), limits(args), path)?;
+    // An online planner's decisions stop early on Ctrl-C too, so the batch sees it at once.
+    let policy = policy
+        .with_budget(tandem_solvers::Budget::unlimited().with_interrupt(Arc::clone(interrupt)));
+    Ok((model, Box::new(policy), file.solver))
 }
 
 fn stat_json(s: &Stat) -> Value {
@@ -362,16 +482,21 @@ fn summary_json(summary: &Summary) -> Value {
 }
 
 fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
-    let model = model(&args.model)?;
-    let human = human_for(&model, args.human)?;
-    let horizon = horizon(args.horizon, &model)?;
     if args.episodes == 0 {
         return Err(UsageError("--episodes must be at least 1".into()).into());
     }
-    let (file, policy) = load_policy(&args.policy, &model)?;
-    // An online planner's decisions stop early on Ctrl-C too, so the batch sees it at once.
-    let policy = policy
-        .with_budget(tandem_solvers::Budget::unlimited().with_interrupt(Arc::clone(&interrupt)));
+    let (model, policy, solver) = robot(
+        &args.model,
+        args.policy.as_deref(),
+        args.baseline,
+        &interrupt,
+    )?;
+    let human = human_for(&model, args.human)?;
+    let horizon = horizon(args.horizon, &model)?;
+    let policy_name = match &args.policy {
+        Some(p) => p.display().to_string(),
+        None => solver.clone(),
+    };
     let config = BatchConfig {
         episodes: args.episodes,
         seed: args.seed,
@@ -380,7 +505,7 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
     crate::keep_results_on_interrupt();
     let bar = episodes_bar(args.episodes, "simulating");
     let result = with_threads(args.threads, || {
-        batch(&model, &policy, human, config, &bar, &interrupt)
+        batch(&model, &*policy, human, config, &bar, &interrupt)
     })??;
     bar.finish_and_clear();
     let s = &result.summary;
@@ -388,8 +513,8 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
     if args.json {
         print_json(&json!({
             "model": model.label(),
-            "policy": args.policy.display().to_string(),
-            "solver": file.solver,
+            "policy": policy_name,
+            "solver": solver,
             "human": human_name,
             "episodes": s.episodes,
             "requested_episodes": args.episodes,
@@ -410,8 +535,8 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
         println!(
             "{}: policy {} ({}), human {human_name}, {} episodes{}, seed {}, horizon {horizon}",
             model.label(),
-            args.policy.display(),
-            file.solver,
+            policy_name,
+            solver,
             s.episodes,
             if result.partial {
                 format!(" (PARTIAL: interrupted, {} requested)", args.episodes)
@@ -585,22 +710,31 @@ fn half(s: &Stat) -> f64 {
 }
 
 fn watch(args: WatchArgs) -> Result<ExitCode> {
-    let model = model(&args.model)?;
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let (model, policy, _) = robot(
+        &args.model,
+        args.policy.as_deref(),
+        args.baseline,
+        &interrupt,
+    )?;
     let human = human_for(&model, args.human)?;
     let horizon = horizon(args.horizon, &model)?;
-    let (_, policy) = load_policy(&args.policy, &model)?;
-    let (_, trace) = match (model.domain(), human) {
-        (Some(d), Some(h)) => {
-            let mut world = DomainWorld::new(d, model.momdp(), h.build());
-            run_episode(&mut world, &policy, args.seed, 0, horizon, true)?
+    let (_, trace) = match (&model, human) {
+        (Model::Generative { planner, .. }, Some(h)) => {
+            let mut world = GenerativeWorld::new(planner.generative(), h.build());
+            run_episode(&mut world, &*policy, args.seed, 0, horizon, true)?
+        }
+        (Model::Scenario { domain, momdp, .. }, Some(h)) => {
+            let mut world = DomainWorld::new(domain, momdp, h.build());
+            run_episode(&mut world, &*policy, args.seed, 0, horizon, true)?
         }
         _ => {
-            let mut world = ModelWorld::new(model.momdp());
-            run_episode(&mut world, &policy, args.seed, 0, horizon, true)?
+            let mut world = ModelWorld::new(model.momdp()?);
+            run_episode(&mut world, &*policy, args.seed, 0, horizon, true)?
         }
     };
     let trace = trace.expect("traced");
-    let domain = model.domain().map(|d| d.domain());
+    let domain = model.semantics();
     let mut out = std::io::stdout().lock();
     for t in 0..=trace.steps.len() {
         let frame = render::frame(domain, &trace, t, horizon);
@@ -627,14 +761,20 @@ fn export(args: ExportArgs) -> Result<ExitCode> {
         let w = std::io::BufWriter::new(f);
         match (args.format, model.domain()) {
             (crate::cli::ExportFormat::Pomdp, Some(d)) => d.export_pomdp(w),
-            (crate::cli::ExportFormat::Pomdp, None) => tandem_pomdp::write_pomdp(model.momdp(), w),
+            (crate::cli::ExportFormat::Pomdp, None) => {
+                // `model` loads enumerated, so every model here has its MOMDP.
+                match model.momdp() {
+                    Ok(m) => tandem_pomdp::write_pomdp(m, w),
+                    Err(e) => return Err(std::io::Error::other(e.to_string())),
+                }
+            }
         }
         .map_err(|e| match e {
             tandem_pomdp::format::WriteError::Io(io) => io,
             other => std::io::Error::other(other.to_string()),
         })
     })?;
-    let m = model.momdp();
+    let m = model.momdp()?;
     let size = std::fs::metadata(&args.output)
         .map(|m| m.len())
         .unwrap_or(0);

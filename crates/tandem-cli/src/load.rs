@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
-use tandem_model::{BuildError, DomainModel, Scenario};
+use tandem_model::{
+    BuildError, Domain, DomainModel, DomainPlanner, Generative, Scenario, ScenarioStats,
+};
 use tandem_pomdp::Momdp;
 use tandem_pomdp::format::{ParseOptions, parse_pomdp_bytes};
 use tandem_solvers::SolvedPolicy;
@@ -26,6 +28,18 @@ pub enum Model {
         /// The explicit MOMDP.
         momdp: Arc<Momdp>,
     },
+    /// A scenario that was not enumerated: its generative model, which the online planners
+    /// and the greedy robot plan on.
+    Generative {
+        /// The scenario's name (or file).
+        label: String,
+        /// The generative model as online planners see it.
+        planner: Arc<DomainPlanner>,
+        /// Its sizes, computed without enumerating.
+        stats: ScenarioStats,
+        /// Why it was not enumerated, when it was asked to be and did not fit.
+        refused: Option<BuildError>,
+    },
     /// A `.pomdp` file.
     Pomdp {
         /// The file.
@@ -35,26 +49,70 @@ pub enum Model {
     },
 }
 
+/// Whether to enumerate a scenario's states when loading it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Enumerate {
+    /// Always (the solvers but the online ones, export, run): a scenario too large for the
+    /// memory limit is refused, naming the online planner.
+    Always,
+    /// If it fits the memory limit; otherwise keep its generative model (info).
+    IfItFits,
+    /// Never: its generative model only (online planners, the greedy robot).
+    Never,
+}
+
 impl Model {
-    /// The model the robot plans with.
-    pub fn momdp(&self) -> &Arc<Momdp> {
+    /// The enumerated model the robot plans with, or why there is none (a scenario that was
+    /// not enumerated: the error names the online planner).
+    pub fn momdp(&self) -> Result<&Arc<Momdp>> {
         match self {
-            Model::Scenario { momdp, .. } | Model::Pomdp { momdp, .. } => momdp,
+            Model::Scenario { momdp, .. } | Model::Pomdp { momdp, .. } => Ok(momdp),
+            Model::Generative {
+                refused: Some(e), ..
+            } => Err(anyhow::Error::new(e.clone())),
+            Model::Generative { label, .. } => bail!(
+                "scenario {label} was not enumerated: only the online planners (`--solver \
+                 online` or `pomcp`) and `--baseline greedy` plan on it without its states"
+            ),
         }
     }
 
     /// How the model was named.
     pub fn label(&self) -> &str {
         match self {
-            Model::Scenario { label, .. } | Model::Pomdp { label, .. } => label,
+            Model::Scenario { label, .. }
+            | Model::Generative { label, .. }
+            | Model::Pomdp { label, .. } => label,
         }
     }
 
-    /// The domain, for a scenario.
+    /// The enumerated domain, for a scenario that was enumerated.
     pub fn domain(&self) -> Option<&DomainModel> {
         match self {
             Model::Scenario { domain, .. } => Some(domain),
+            Model::Generative { .. } | Model::Pomdp { .. } => None,
+        }
+    }
+
+    /// The domain's semantics, for any scenario.
+    pub fn semantics(&self) -> Option<&Domain> {
+        match self {
+            Model::Scenario { domain, .. } => Some(domain.domain()),
+            Model::Generative { planner, .. } => Some(planner.generative().domain()),
             Model::Pomdp { .. } => None,
+        }
+    }
+
+    /// Whether the model is a scenario (enumerated or not), which has a human.
+    pub fn is_scenario(&self) -> bool {
+        self.semantics().is_some()
+    }
+
+    /// The generative model, for a scenario that was not enumerated.
+    pub fn planner(&self) -> Option<&Arc<DomainPlanner>> {
+        match self {
+            Model::Generative { planner, .. } => Some(planner),
+            _ => None,
         }
     }
 }
@@ -90,11 +148,16 @@ fn extension(path: &Path) -> Option<String> {
 }
 
 /// Loads the model named by `spec`: an embedded scenario, a scenario TOML file or a
-/// `.pomdp` file; `paper` when none is given.
+/// `.pomdp` file; `paper` when none is given. Scenarios are enumerated.
 pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
+    load_model_as(spec, limits, Enumerate::Always)
+}
+
+/// [`load_model`], enumerating a scenario as `enumerate` says.
+pub fn load_model_as(spec: Option<&str>, limits: Limits, enumerate: Enumerate) -> Result<Model> {
     let spec = spec.unwrap_or("paper");
     if let Ok(scenario) = Scenario::embedded(spec) {
-        return scenario_model(spec.to_string(), scenario, limits);
+        return scenario_model(spec.to_string(), scenario, limits, enumerate);
     }
     let path = PathBuf::from(spec);
     if !path.exists() {
@@ -136,7 +199,7 @@ pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
         .map_err(|_| anyhow::anyhow!("{} is not UTF-8 text", path.display()))?;
     let scenario = Scenario::from_toml(&text)
         .with_context(|| format!("{} is not a valid scenario", path.display()))?;
-    scenario_model(spec.to_string(), scenario, limits)
+    scenario_model(spec.to_string(), scenario, limits, enumerate)
 }
 
 /// TOML files say `key = value`; `.pomdp` files say `key: value`.
@@ -151,8 +214,44 @@ fn looks_like_toml(bytes: &[u8]) -> bool {
 /// Builds a scenario's domain and MOMDP, refusing before enumerating it a scenario whose
 /// model could exceed the memory limit (tandem-model's bound, an upper bound on the
 /// MOMDP's bytes; the refusal names the online planner and `--max-memory`).
-fn scenario_model(label: String, scenario: Scenario, limits: Limits) -> Result<Model> {
+fn scenario_model(
+    label: String,
+    scenario: Scenario,
+    limits: Limits,
+    enumerate: Enumerate,
+) -> Result<Model> {
     let same_name = scenario.name == label;
+    let generative = |refused: Option<BuildError>, scenario: Scenario| -> Result<Model> {
+        let stats = ScenarioStats::of(&scenario)
+            .with_context(|| format!("scenario {label} is not valid"))?;
+        let g = Generative::from_scenario(scenario)
+            .with_context(|| format!("scenario {label} is not valid"))?;
+        Ok(Model::Generative {
+            label: label.clone(),
+            planner: Arc::new(DomainPlanner::new(g)),
+            stats,
+            refused,
+        })
+    };
+    match enumerate {
+        Enumerate::Never => return generative(None, scenario),
+        Enumerate::IfItFits => {
+            if let Ok(stats) = ScenarioStats::of(&scenario)
+                && stats.momdp_bytes_bound > limits.max_bytes
+            {
+                let refused = BuildError::TooLarge {
+                    name: scenario.name.clone(),
+                    width: scenario.width,
+                    height: scenario.height,
+                    objects: scenario.objects.len(),
+                    bound: stats.momdp_bytes_bound,
+                    limit: limits.max_bytes,
+                };
+                return generative(Some(refused), scenario);
+            }
+        }
+        Enumerate::Always => {}
+    }
     let domain = DomainModel::new_within(scenario, limits.max_bytes).map_err(|e| {
         // The refusal names the scenario; a file's label says where it came from.
         let named = matches!(e, BuildError::TooLarge { .. }) && same_name;
@@ -174,13 +273,49 @@ fn scenario_model(label: String, scenario: Scenario, limits: Limits) -> Result<M
 /// Loads a policy file and checks it against the model.
 pub fn load_policy(path: &Path, model: &Model) -> Result<(PolicyFile, SolvedPolicy)> {
     let bytes = read(path)?;
-    let file = policy_file::decode(&bytes, model.momdp())
-        .with_context(|| format!("cannot use the policy {}", path.display()))?;
-    let policy = file
-        .clone()
-        .into_policy(model.momdp())
-        .with_context(|| format!("cannot use the policy {}", path.display()))?;
+    let cannot = || format!("cannot use the policy {}", path.display());
+    if let Some(planner) = model.planner() {
+        let file = policy_file::decode_unchecked(&bytes).with_context(cannot)?;
+        let policy = file
+            .clone()
+            .into_online_policy(Arc::clone(planner) as _)
+            .with_context(cannot)?;
+        return Ok((file, policy));
+    }
+    let momdp = model.momdp()?;
+    let file = policy_file::decode(&bytes, momdp).with_context(cannot)?;
+    let policy = file.clone().into_policy(momdp).with_context(cannot)?;
     Ok((file, policy))
+}
+
+/// Loads the model `spec` for a policy file: without enumerating a scenario when the file
+/// holds an online planner made for the scenario's generative model (`tandem solve
+/// SCENARIO --solver online|pomcp`), enumerated otherwise; then the policy, checked
+/// against it.
+pub fn load_model_and_policy(
+    spec: Option<&str>,
+    limits: Limits,
+    path: &Path,
+) -> Result<(Model, PolicyFile, SolvedPolicy)> {
+    let bytes = read(path)?;
+    let peek = policy_file::decode_unchecked(&bytes)
+        .with_context(|| format!("cannot use the policy {}", path.display()))?;
+    let model = if peek.plans_online() {
+        let generative = load_model_as(spec, limits, Enumerate::Never)?;
+        match generative.planner() {
+            // Made for the generative model: plan on it, enumerating nothing.
+            Some(p) if tandem_pomdp::OnlineModel::fingerprint(&**p) == peek.fingerprint => {
+                generative
+            }
+            // A .pomdp file, or an online policy made for the enumerated model.
+            Some(_) => load_model(spec, limits)?,
+            None => generative,
+        }
+    } else {
+        load_model(spec, limits)?
+    };
+    let (file, policy) = load_policy(path, &model)?;
+    Ok((model, file, policy))
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same directory and a rename,

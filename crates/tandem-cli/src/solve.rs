@@ -12,11 +12,12 @@ use std::time::Duration;
 use anyhow::Result;
 use indicatif::ProgressBar;
 use tandem_solvers::{
-    Budget, Problem, Progress, Solved, SolverKind, SolverSpec, Sweep, Target, solve,
+    Budget, DecisionBudget, Problem, Progress, Rollout, Solved, SolverKind, SolverSpec, Sweep,
+    Target, solve, solve_online,
 };
 
 use crate::UsageError;
-use crate::cli::{SolverArgs, SweepArg, TargetGap};
+use crate::cli::{RolloutArg, SolverArgs, SweepArg, TargetGap};
 use crate::load::Model;
 
 /// What a solve runs: the specification and the budget, validated from the flags.
@@ -75,6 +76,7 @@ pub fn spec_from_flags(args: &SolverArgs, flags: &RunFlags) -> Result<SolverSpec
     let name = spec.name();
     at_least_one("--points", args.points.map(|p| p as u64))?;
     at_least_one("--simulations", args.simulations.map(u64::from))?;
+    at_least_one("--time-per-step", args.time_per_step)?;
     at_least_one("--particles", args.particles.map(u64::from))?;
     at_least_one("--depth", args.depth.map(u64::from))?;
     at_least_one("--resolution", flags.resolution.map(u64::from))?;
@@ -102,7 +104,8 @@ pub fn spec_from_flags(args: &SolverArgs, flags: &RunFlags) -> Result<SolverSpec
             SolverKind::Pbvi(c) => c.seed = seed,
             SolverKind::Perseus(c) => c.seed = seed,
             SolverKind::Pomcp(s) => s.seed = seed,
-            _ => return Err(not_for("--seed", "pbvi, perseus and pomcp", name)),
+            SolverKind::Online(s) => s.seed = seed,
+            _ => return Err(not_for("--seed", "pbvi, perseus, pomcp and online", name)),
         }
     }
     if let Some(points) = args.points {
@@ -112,37 +115,86 @@ pub fn spec_from_flags(args: &SolverArgs, flags: &RunFlags) -> Result<SolverSpec
             _ => return Err(not_for("--points", "pbvi and perseus", name)),
         }
     }
-    let pomcp_flags = [
-        ("--simulations", args.simulations.is_some()),
-        ("--particles", args.particles.is_some()),
-        ("--depth", args.depth.is_some()),
-        ("--rollout-depth", args.rollout_depth.is_some()),
-        ("--exploration", args.exploration.is_some()),
+    if let Some(c) = args.exploration
+        && !(c.is_finite() && c >= 0.0)
+    {
+        return Err(UsageError(format!(
+            "--exploration {c}: the exploration constant must be a finite number at least 0"
+        ))
+        .into());
+    }
+    let online_flags = [
+        (
+            "--simulations",
+            args.simulations.is_some(),
+            "pomcp and online",
+        ),
+        ("--depth", args.depth.is_some(), "pomcp and online"),
+        (
+            "--rollout-depth",
+            args.rollout_depth.is_some(),
+            "pomcp and online",
+        ),
+        (
+            "--exploration",
+            args.exploration.is_some(),
+            "pomcp and online",
+        ),
+        ("--particles", args.particles.is_some(), "pomcp"),
+        ("--rollout", args.rollout.is_some(), "pomcp"),
+        ("--time-per-step", args.time_per_step.is_some(), "online"),
+        (
+            "--decision-memory",
+            args.decision_memory.is_some(),
+            "online",
+        ),
     ];
+    let refuse_others = |applies: &[&str]| -> Result<()> {
+        match online_flags
+            .iter()
+            .find(|(_, given, to)| *given && !applies.contains(to))
+        {
+            Some((flag, _, to)) => Err(not_for(flag, to, name)),
+            None => Ok(()),
+        }
+    };
     match &mut spec.solver {
         SolverKind::Pomcp(s) => {
+            refuse_others(&["pomcp and online", "pomcp"])?;
             if let Some(n) = args.simulations {
                 s.simulations = n;
             }
             s.particles = args.particles;
             s.depth = args.depth;
             s.rollout_depth = args.rollout_depth;
-            if let Some(c) = args.exploration {
-                if !(c.is_finite() && c >= 0.0) {
-                    return Err(UsageError(format!(
-                        "--exploration {c}: the exploration constant must be a finite number \
-                         at least 0"
-                    ))
-                    .into());
-                }
-                s.exploration = Some(c);
-            }
+            s.rollout = args.rollout.map(|r| match r {
+                RolloutArg::Model => Rollout::Model,
+                RolloutArg::Uniform => Rollout::Uniform,
+            });
+            s.exploration = args.exploration;
         }
-        _ => {
-            if let Some((flag, _)) = pomcp_flags.iter().find(|(_, given)| *given) {
-                return Err(not_for(flag, "pomcp", name));
+        SolverKind::Online(s) => {
+            refuse_others(&["pomcp and online", "online"])?;
+            let c = &mut s.planner;
+            if let Some(n) = args.simulations {
+                c.budget = DecisionBudget::Simulations(n);
             }
+            if let Some(millis) = args.time_per_step {
+                c.budget = DecisionBudget::Time { millis };
+            }
+            c.max_depth = args.depth;
+            if let Some(d) = args.rollout_depth {
+                c.rollout_depth = d;
+            }
+            if let Some(e) = args.exploration {
+                c.exploration = e;
+            }
+            if let Some(bytes) = args.decision_memory {
+                c.max_tree_bytes = bytes;
+            }
+            c.check().map_err(|e| UsageError(format!("online: {e}")))?;
         }
+        _ => refuse_others(&[])?,
     }
     match (spec.solver.measures_gap(), args.target_gap) {
         (true, Some(TargetGap::Absolute(g))) => spec = spec.with_target(Target::Gap(g)),
@@ -215,9 +267,20 @@ fn observer(bar: &ProgressBar) -> impl FnMut(&Progress) + '_ {
 }
 
 /// Runs the plan's solver on `model`: the MOMDP, with the domain's joint-action model for the
-/// MMDP (which a plain POMDP does not have).
+/// MMDP (which a plain POMDP does not have); an online planner on a scenario that was not
+/// enumerated plans on its generative model.
 pub fn run_solver(model: &Model, plan: &SolvePlan, bar: &ProgressBar) -> Result<Solved> {
-    let mut problem = Problem::new(Arc::clone(model.momdp()));
+    if let Some(planner) = model.planner()
+        && plan.spec.solver.is_online()
+    {
+        bar.set_message(format!("{}: estimating the value at b0", plan.spec));
+        return Ok(solve_online(
+            &plan.spec,
+            Arc::clone(planner) as _,
+            &plan.budget,
+        )?);
+    }
+    let mut problem = Problem::new(Arc::clone(model.momdp()?));
     if matches!(plan.spec.solver, SolverKind::Mmdp { .. }) {
         let Some(domain) = model.domain() else {
             return Err(UsageError(format!(

@@ -357,7 +357,16 @@ fn every_bad_input_gets_its_exit_code_and_a_clear_message() {
         case(
             "model larger than the memory limit",
             vec![],
-            &["info", "grid-8", "--max-memory", "1M"],
+            &[
+                "export",
+                "grid-8",
+                "--format",
+                "pomdp",
+                "-o",
+                "g.pomdp",
+                "--max-memory",
+                "1M",
+            ],
             1,
             "raise it with --max-memory",
         ),

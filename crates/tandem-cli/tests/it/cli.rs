@@ -530,8 +530,12 @@ fn every_error_is_one_clear_message_with_its_exit_code() {
         (
             "model too large for the memory limit",
             vec![
-                "info".into(),
+                "solve".into(),
                 "grid-12".into(),
+                "--solver".into(),
+                "qmdp".into(),
+                "-o".into(),
+                p("g.policy"),
                 "--max-memory".into(),
                 "10M".into(),
             ],

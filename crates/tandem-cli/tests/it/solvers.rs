@@ -191,7 +191,7 @@ fn solver_flags_are_refused_where_they_do_not_apply() {
     for (args, message) in [
         (
             vec!["--solver", "qmdp", "--seed", "1"],
-            "--seed applies to pbvi, perseus and pomcp only, not to qmdp",
+            "--seed applies to pbvi, perseus, pomcp and online only, not to qmdp",
         ),
         (
             vec!["--solver", "pbvi", "--target-gap", "1e-3"],
@@ -199,11 +199,33 @@ fn solver_flags_are_refused_where_they_do_not_apply() {
         ),
         (
             vec!["--solver", "sarsop", "--simulations", "10"],
-            "--simulations applies to pomcp only, not to sarsop",
+            "--simulations applies to pomcp and online only, not to sarsop",
         ),
         (
             vec!["--solver", "pomcp", "--simulations", "0"],
             "--simulations must be at least 1",
+        ),
+        // A budget of 0 is a usage error for the online planner too, in both kinds.
+        (
+            vec!["--solver", "online", "--simulations", "0"],
+            "--simulations must be at least 1",
+        ),
+        (
+            vec!["--solver", "online", "--time-per-step", "0"],
+            "--time-per-step must be at least 1",
+        ),
+        (
+            vec!["--solver", "online", "--particles", "10"],
+            "--particles applies to pomcp only, not to online",
+        ),
+        (
+            vec!["--solver", "pomcp", "--time-per-step", "10"],
+            "--time-per-step applies to online only, not to pomcp",
+        ),
+        (
+            vec!["--solver", "online", "--decision-memory", "1k"],
+            "online: invalid tree memory: a decision's tree needs at least 64 kB to hold its \
+             root's children",
         ),
     ] {
         let mut all = vec!["solve", s(&tiger), "-o", s(&out)];
