@@ -1,7 +1,11 @@
 //! tandem's automation as a library, so that the tests can recompute the figures:
-//! [`figures`] computes the data of the paper's Figure 2 and Figure 3, [`fixtures`] renders
-//! it as fixture text and diffs it, [`plot`] draws it as SVG.
+//! [`figures`] computes the data of the paper's Figure 2 and Figure 3, [`fig5`] that of
+//! Figure 5 (online planning in fuller workspaces) and draws it, [`compare`] the long
+//! comparisons of `cargo xtask compare-online`, [`fixtures`] renders fixture text and diffs
+//! it, [`plot`] draws Figures 2 and 3 as SVG.
 
+pub mod compare;
+pub mod fig5;
 pub mod figures;
 pub mod fixtures;
 pub mod plot;

@@ -1,9 +1,15 @@
 //! `cargo xtask`: the project's automation, written in Rust.
 //!
 //! - `cargo xtask reproduce [--check]`: regenerates the paper's Figure 2 and Figure 3 data
-//!   in `fixtures/` (`fig2.json`, `fig2-timings.json`, `fig3.json`) and their plots
-//!   (`fig2.svg`, `fig3.svg`); with `--check`, recomputes the data and fails with a diff
-//!   when a committed fixture is stale, writing nothing.
+//!   and our Figure 5 in `fixtures/` (`fig2.json`, `fig2-timings.json`, `fig3.json`,
+//!   `fig5.json`, `fig5-timings.json`) and their plots (`fig2.svg`, `fig3.svg`,
+//!   `fig5.svg`); with `--check`, recomputes the data and fails with a diff when a committed
+//!   fixture is stale, writing nothing.
+//! - `cargo xtask compare-online [--episodes N] [--millis MS] [--big-episodes M]`: the long
+//!   comparisons of the online planner (tens of minutes; see `xtask::compare`): `online` at
+//!   MS ms a step (default 100) against QMDP on `paper` and `grid-5-k5` over N episodes
+//!   (default 1,000), against the greedy robot and POMCP on `grid-10-k8` and `grid-20-k12`
+//!   over M episodes (default 100), and POMCP's defaults on Tiger over 20 steps.
 //! - `cargo xtask fuzz [--seconds N]`: runs every fuzz target of `fuzz/` for N seconds each
 //!   (default 60) with cargo-fuzz on stable (`-s none`), starting from the seed corpora in
 //!   `fuzz/seeds/`, and reports the executions per target and in total.
@@ -14,6 +20,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
+use xtask::fig5::{Fig5Config, fig5, fig5_svg};
 use xtask::figures::{Fig2Config, Fig3Config, PeakMemory, fig2, fig3};
 use xtask::fixtures::{diff, fixture_text};
 use xtask::plot::{fig2_svg, fig3_svg};
@@ -21,8 +28,12 @@ use xtask::plot::{fig2_svg, fig3_svg};
 const USAGE: &str = "usage: cargo xtask <task>
 
 tasks:
-  reproduce [--check]   regenerate the paper's Figure 2 and 3 data and plots in fixtures/;
+  reproduce [--check]   regenerate Figures 2, 3 and 5: data and plots in fixtures/;
                         --check recomputes the data and fails if a committed fixture is stale
+  compare-online [--episodes N] [--millis MS] [--big-episodes M]
+                        the online planner's long comparisons (tens of minutes): against
+                        QMDP over N episodes (default 1000) at MS ms a step (default 100),
+                        against the greedy robot and POMCP on large grids (M, default 100)
   fuzz [--seconds N]    run every fuzz target for N seconds (default 60) and count executions
   lint                  cargo fmt --check and cargo clippy -D warnings";
 
@@ -33,6 +44,13 @@ fn main() -> ExitCode {
         ["reproduce"] => reproduce(false),
         ["reproduce", "--check"] => reproduce(true),
         ["lint"] => lint(),
+        ["compare-online", rest @ ..] => match compare_flags(rest) {
+            Ok((episodes, millis, big)) => compare_online(episodes, millis, big),
+            Err(e) => {
+                eprintln!("error: {e}\n\n{USAGE}");
+                ExitCode::from(2)
+            }
+        },
         ["fuzz"] => fuzz(60),
         ["fuzz", "--seconds", n] => match n.parse() {
             Ok(n) if n > 0 => fuzz(n),
@@ -102,9 +120,13 @@ fn reproduce(check: bool) -> ExitCode {
     let t3 = Instant::now();
     let f3 = fig3(&Fig3Config::full(), &mut |m| log("figure 3", m));
     eprintln!("figure 3 computed in {:.1} s", t3.elapsed().as_secs_f64());
+    let t5 = Instant::now();
+    let (f5, timings5) = fig5(&Fig5Config::full(), &mut |m| log("figure 5", m));
+    eprintln!("figure 5 computed in {:.1} s", t5.elapsed().as_secs_f64());
     let fixtures = [
         ("fig2.json", fixture_text(&f2)),
         ("fig3.json", fixture_text(&f3)),
+        ("fig5.json", fixture_text(&f5)),
     ];
     if check {
         let mut stale = false;
@@ -125,9 +147,13 @@ fn reproduce(check: bool) -> ExitCode {
             ExitCode::SUCCESS
         };
     }
-    let plots = match (fig2_svg(&f2, &timings), fig3_svg(&f3)) {
-        (Ok(a), Ok(b)) => [("fig2.svg", a), ("fig3.svg", b)],
-        (Err(e), _) | (_, Err(e)) => {
+    let plots = match (
+        fig2_svg(&f2, &timings),
+        fig3_svg(&f3),
+        fig5_svg(&f5, &timings5),
+    ) {
+        (Ok(a), Ok(b), Ok(c)) => [("fig2.svg", a), ("fig3.svg", b), ("fig5.svg", c)],
+        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => {
             eprintln!("error: cannot draw the figures: {e}");
             return ExitCode::FAILURE;
         }
@@ -137,14 +163,15 @@ fn reproduce(check: bool) -> ExitCode {
         return ExitCode::FAILURE;
     }
     let timings_text = fixture_text(&timings);
+    let timings5_text = fixture_text(&timings5);
     let all = fixtures
         .iter()
         .chain(plots.iter())
         .map(|(n, t)| (*n, t.as_str()))
-        .chain(std::iter::once((
-            "fig2-timings.json",
-            timings_text.as_str(),
-        )));
+        .chain([
+            ("fig2-timings.json", timings_text.as_str()),
+            ("fig5-timings.json", timings5_text.as_str()),
+        ]);
     for (name, text) in all {
         let path = dir.join(name);
         if let Err(e) = write(&path, text) {
@@ -155,6 +182,143 @@ fn reproduce(check: bool) -> ExitCode {
     }
     eprintln!("reproduced in {:.1} s", started.elapsed().as_secs_f64());
     ExitCode::SUCCESS
+}
+
+/// `--episodes N`, `--millis MS` and `--big-episodes M`, each optional.
+fn compare_flags(args: &[&str]) -> Result<(u64, u64, u64), String> {
+    let (mut episodes, mut millis, mut big) = (1000, 100, 100);
+    let mut it = args.iter();
+    while let Some(&flag) = it.next() {
+        let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+        let n: u64 = value
+            .parse()
+            .ok()
+            .filter(|&n| n > 0)
+            .ok_or_else(|| format!("{flag} needs a positive whole number, not `{value}`"))?;
+        match flag {
+            "--episodes" => episodes = n,
+            "--millis" => millis = n,
+            "--big-episodes" => big = n,
+            other => return Err(format!("unknown flag `{other}`")),
+        }
+    }
+    Ok((episodes, millis, big))
+}
+
+/// One line of the comparison's report.
+fn report_line(e: &xtask::compare::Entry) {
+    let s = &e.discounted_return;
+    eprintln!(
+        "  {:<12} {:<28} {:>6} episodes  return {:>8.3} [{:>8.3}, {:>8.3}]  conflicts {:>6.3}  ({:.0} s)",
+        e.model, e.robot, e.episodes, s.mean, s.ci95[0], s.ci95[1], e.conflicts.mean, e.seconds
+    );
+}
+
+fn compare_online(episodes: u64, millis: u64, big: u64) -> ExitCode {
+    use tandem_model::{Generative, Scenario};
+    use tandem_sim::BatchConfig;
+    use tandem_solvers::DecisionBudget;
+    use xtask::compare::*;
+    let started = Instant::now();
+    let budget = DecisionBudget::Time { millis };
+    eprintln!(
+        "1. online at {millis} ms a step against QMDP, the model human, {episodes} episodes \
+         (within 2% of QMDP, or above?)"
+    );
+    let mut ok = true;
+    for name in ["paper", "grid-5-k5"] {
+        let scenario = Scenario::embedded(name).expect("embedded");
+        let config = BatchConfig {
+            episodes,
+            seed: 15,
+            horizon: scenario.horizon,
+        };
+        let q = qmdp_entry(&scenario, config);
+        report_line(&q);
+        let g = Generative::from_scenario(scenario).expect("embedded");
+        let o = in_generative_world(
+            &g,
+            &format!("online ({millis} ms a step)"),
+            &online_on(&g, budget),
+            config,
+        );
+        report_line(&o);
+        let (a, b) = (o.discounted_return.mean, q.discounted_return.mean);
+        let within = a >= b - 0.02 * b.abs();
+        ok &= within;
+        eprintln!(
+            "  -> online / QMDP = {:.4}: {}",
+            a / b,
+            if within {
+                "within 2% or above"
+            } else {
+                "MORE THAN 2% BELOW"
+            }
+        );
+    }
+    eprintln!(
+        "2. on grids too large to enumerate, the model human, {big} episodes (intervals apart?)"
+    );
+    for name in ["grid-10-k8", "grid-20-k12"] {
+        let scenario = Scenario::embedded(name).expect("embedded");
+        let config = BatchConfig {
+            episodes: big,
+            seed: 16,
+            horizon: scenario.horizon,
+        };
+        let g = Generative::from_scenario(scenario).expect("embedded");
+        let o = in_generative_world(
+            &g,
+            &format!("online ({millis} ms a step)"),
+            &online_on(&g, budget),
+            config,
+        );
+        report_line(&o);
+        let others = [
+            in_generative_world(&g, "greedy", &greedy_of(&g), config),
+            in_generative_world(
+                &g,
+                "pomcp, uniform rollouts (1000)",
+                &pomcp_on(&g, 1000, true),
+                config,
+            ),
+            in_generative_world(
+                &g,
+                "pomcp, defaults (1000)",
+                &pomcp_on(&g, 1000, false),
+                config,
+            ),
+        ];
+        for e in &others {
+            report_line(e);
+            let apart = o.discounted_return.ci95[0] > e.discounted_return.ci95[1];
+            ok &= apart || e.robot.contains("defaults");
+            eprintln!(
+                "  -> online above {}: {}",
+                e.robot,
+                if apart {
+                    "intervals apart"
+                } else {
+                    "INTERVALS OVERLAP"
+                }
+            );
+        }
+    }
+    eprintln!("3. POMCP with its defaults on Tiger, 1000 simulations a step, over 20 steps");
+    let tiger = std::sync::Arc::new(tandem_pomdp::parse_pomdp(TIGER).expect("Tiger parses"));
+    let e = pomcp_on_tiger(&tiger, 1000, episodes.max(10_000), 20);
+    report_line(&e);
+    let optimum = tiger_optimum(20);
+    eprintln!(
+        "  -> optimum over 20 steps {optimum:.3}; POMCP / optimum = {:.4}",
+        e.discounted_return.mean / optimum
+    );
+    eprintln!("compared in {:.0} s", started.elapsed().as_secs_f64());
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
 }
 
 fn lint() -> ExitCode {

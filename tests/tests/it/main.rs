@@ -4,6 +4,7 @@ mod bounds_shared;
 mod domain_point_based;
 mod domain_solvers;
 mod figures;
+mod online_domain;
 mod pomcp_tiger;
 mod shared_files;
 mod solvers_shared;

@@ -4,4 +4,5 @@ mod bad_inputs;
 mod cli;
 mod common;
 mod interrupt;
+mod online;
 mod solvers;
