@@ -1,10 +1,12 @@
 //! tandem's automation as a library, so that the tests can recompute the figures:
-//! [`figures`] computes the data of the paper's Figure 2 and Figure 3, [`fig5`] that of
-//! Figure 5 (online planning in fuller workspaces) and draws it, [`compare`] the long
+//! [`figures`] computes the data of the paper's Figure 2 and Figure 3, [`fig4`] that of our
+//! Figure 4 (one model of the human against three types) and its plot, [`fig5`] that of
+//! Figure 5 (online planning in fuller workspaces) and its plot, [`compare`] the long
 //! comparisons of `cargo xtask compare-online`, [`fixtures`] renders fixture text and diffs
 //! it, [`plot`] draws Figures 2 and 3 as SVG.
 
 pub mod compare;
+pub mod fig4;
 pub mod fig5;
 pub mod figures;
 pub mod fixtures;

@@ -1,18 +1,19 @@
 //! `cargo xtask`: the project's automation, written in Rust.
 //!
 //! - `cargo xtask reproduce [--check]`: regenerates the paper's Figure 2 and Figure 3 data
-//!   and our Figure 5 in `fixtures/` (`fig2.json`, `fig2-timings.json`, `fig3.json`,
-//!   `fig5.json`, `fig5-timings.json`) and their plots (`fig2.svg`, `fig3.svg`,
-//!   `fig5.svg`); with `--check`, recomputes the data and fails with a diff when a committed
-//!   fixture is stale, writing nothing.
+//!   and our Figures 4 and 5 in `fixtures/` (`fig2.json`, `fig2-timings.json`, `fig3.json`,
+//!   `fig4.json`, `fig4-timings.json`, `fig5.json`, `fig5-timings.json`) and their plots
+//!   (`fig2.svg`, `fig3.svg`, `fig4.svg`, `fig5.svg`); with `--check`, recomputes the data
+//!   and fails with a diff when a committed fixture is stale, writing nothing.
 //! - `cargo xtask compare-online [--episodes N] [--millis MS] [--big-episodes M]`: the long
 //!   comparisons of the online planner (tens of minutes; see `xtask::compare`): `online` at
 //!   MS ms a step (default 100) against QMDP on `paper` and `grid-5-k5` over N episodes
 //!   (default 1,000), against the greedy robot and POMCP on `grid-10-k8` and `grid-20-k12`
 //!   over M episodes (default 100), and POMCP's defaults on Tiger over 20 steps.
-//! - `cargo xtask fuzz [--seconds N]`: runs every fuzz target of `fuzz/` for N seconds each
-//!   (default 60) with cargo-fuzz on stable (`-s none`), starting from the seed corpora in
-//!   `fuzz/seeds/`, and reports the executions per target and in total.
+//! - `cargo xtask fuzz [--seconds N] [TARGET ...]`: runs every fuzz target of `fuzz/` (or
+//!   those named) for N seconds each (default 60) with cargo-fuzz on stable (`-s none`),
+//!   starting from the seed corpora in `fuzz/seeds/`, and reports the executions per target
+//!   and in total.
 //! - `cargo xtask lint`: `cargo fmt --check` and `cargo clippy -D warnings` over the
 //!   workspace, the checks every commit must pass.
 
@@ -20,6 +21,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
+use xtask::fig4::{Fig4Config, SOLVERS, fig4, fig4_svg};
 use xtask::fig5::{Fig5Config, fig5, fig5_svg};
 use xtask::figures::{Fig2Config, Fig3Config, PeakMemory, fig2, fig3};
 use xtask::fixtures::{diff, fixture_text};
@@ -28,13 +30,16 @@ use xtask::plot::{fig2_svg, fig3_svg};
 const USAGE: &str = "usage: cargo xtask <task>
 
 tasks:
-  reproduce [--check]   regenerate Figures 2, 3 and 5: data and plots in fixtures/;
-                        --check recomputes the data and fails if a committed fixture is stale
+  reproduce [--check]   regenerate Figures 2, 3 (the paper's), 4 (types) and 5 (online
+                        planning) in fixtures/; --check recomputes the data and fails if a
+                        committed fixture is stale
   compare-online [--episodes N] [--millis MS] [--big-episodes M]
                         the online planner's long comparisons (tens of minutes): against
                         QMDP over N episodes (default 1000) at MS ms a step (default 100),
                         against the greedy robot and POMCP on large grids (M, default 100)
-  fuzz [--seconds N]    run every fuzz target for N seconds (default 60) and count executions
+  fuzz [--seconds N] [TARGET...]
+                        run every fuzz target (or those named) for N seconds each (default
+                        60) and count executions
   lint                  cargo fmt --check and cargo clippy -D warnings";
 
 fn main() -> ExitCode {
@@ -51,14 +56,7 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        ["fuzz"] => fuzz(60),
-        ["fuzz", "--seconds", n] => match n.parse() {
-            Ok(n) if n > 0 => fuzz(n),
-            _ => {
-                eprintln!("error: --seconds needs a positive whole number, not `{n}`");
-                ExitCode::from(2)
-            }
-        },
+        ["fuzz", rest @ ..] => fuzz_command(rest),
         [] => {
             eprintln!("{USAGE}");
             ExitCode::from(2)
@@ -120,12 +118,16 @@ fn reproduce(check: bool) -> ExitCode {
     let t3 = Instant::now();
     let f3 = fig3(&Fig3Config::full(), &mut |m| log("figure 3", m));
     eprintln!("figure 3 computed in {:.1} s", t3.elapsed().as_secs_f64());
+    let t4 = Instant::now();
+    let (f4, timings4) = fig4(&Fig4Config::full(), &SOLVERS, &mut |m| log("figure 4", m));
+    eprintln!("figure 4 computed in {:.1} s", t4.elapsed().as_secs_f64());
     let t5 = Instant::now();
     let (f5, timings5) = fig5(&Fig5Config::full(), &mut |m| log("figure 5", m));
     eprintln!("figure 5 computed in {:.1} s", t5.elapsed().as_secs_f64());
     let fixtures = [
         ("fig2.json", fixture_text(&f2)),
         ("fig3.json", fixture_text(&f3)),
+        ("fig4.json", fixture_text(&f4)),
         ("fig5.json", fixture_text(&f5)),
     ];
     if check {
@@ -150,10 +152,16 @@ fn reproduce(check: bool) -> ExitCode {
     let plots = match (
         fig2_svg(&f2, &timings),
         fig3_svg(&f3),
+        fig4_svg(&f4),
         fig5_svg(&f5, &timings5),
     ) {
-        (Ok(a), Ok(b), Ok(c)) => [("fig2.svg", a), ("fig3.svg", b), ("fig5.svg", c)],
-        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => {
+        (Ok(a), Ok(b), Ok(c), Ok(d)) => [
+            ("fig2.svg", a),
+            ("fig3.svg", b),
+            ("fig4.svg", c),
+            ("fig5.svg", d),
+        ],
+        (Err(e), _, _, _) | (_, Err(e), _, _) | (_, _, Err(e), _) | (_, _, _, Err(e)) => {
             eprintln!("error: cannot draw the figures: {e}");
             return ExitCode::FAILURE;
         }
@@ -163,6 +171,7 @@ fn reproduce(check: bool) -> ExitCode {
         return ExitCode::FAILURE;
     }
     let timings_text = fixture_text(&timings);
+    let timings4_text = fixture_text(&timings4);
     let timings5_text = fixture_text(&timings5);
     let all = fixtures
         .iter()
@@ -170,6 +179,7 @@ fn reproduce(check: bool) -> ExitCode {
         .map(|(n, t)| (*n, t.as_str()))
         .chain([
             ("fig2-timings.json", timings_text.as_str()),
+            ("fig4-timings.json", timings4_text.as_str()),
             ("fig5-timings.json", timings5_text.as_str()),
         ]);
     for (name, text) in all {
@@ -353,7 +363,34 @@ fn lint() -> ExitCode {
 /// The fuzz targets of `fuzz/`.
 const FUZZ_TARGETS: [&str; 3] = ["pomdp_parser", "scenario_loader", "policy_decoder"];
 
-fn fuzz(seconds: u64) -> ExitCode {
+/// `fuzz [--seconds N] [TARGET ...]`: every target when none is named.
+fn fuzz_command(args: &[&str]) -> ExitCode {
+    let (seconds, targets) = match args {
+        ["--seconds", n, targets @ ..] => match n.parse() {
+            Ok(n) if n > 0 => (n, targets),
+            _ => {
+                eprintln!("error: --seconds needs a positive whole number, not `{n}`");
+                return ExitCode::from(2);
+            }
+        },
+        targets => (60, targets),
+    };
+    if let Some(unknown) = targets.iter().find(|t| !FUZZ_TARGETS.contains(t)) {
+        eprintln!(
+            "error: no fuzz target `{unknown}`; the targets are {}",
+            FUZZ_TARGETS.join(", ")
+        );
+        return ExitCode::from(2);
+    }
+    let targets: Vec<&str> = if targets.is_empty() {
+        FUZZ_TARGETS.to_vec()
+    } else {
+        targets.to_vec()
+    };
+    fuzz(seconds, &targets)
+}
+
+fn fuzz(seconds: u64, targets: &[&str]) -> ExitCode {
     let fuzz_dir = root().join("fuzz");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let installed = Command::new(&cargo)
@@ -366,7 +403,7 @@ fn fuzz(seconds: u64) -> ExitCode {
     }
     let mut total = 0u64;
     let mut failed = Vec::new();
-    for target in FUZZ_TARGETS {
+    for &target in targets {
         let corpus = fuzz_dir.join("corpus").join(target);
         let seeds = fuzz_dir.join("seeds").join(target);
         if let Err(e) = std::fs::create_dir_all(&corpus) {

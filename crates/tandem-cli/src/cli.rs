@@ -44,6 +44,15 @@ pub enum BaselineArg {
 pub enum ExportFormat {
     /// Cassandra's `.pomdp`.
     Pomdp,
+    /// SARSOP's `.pomdpx` (XML): a scenario's observed part as a fully observed variable.
+    Pomdpx,
+}
+
+/// The formats `tandem export-policy` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PolicyFormat {
+    /// SARSOP's `.policy` (XML alpha vectors, an action and an observed value each).
+    Sarsop,
 }
 
 /// The gap at b0 at which the heuristic search stops: absolute, or relative to the lower
@@ -117,6 +126,14 @@ pub enum Command {
     /// List the embedded scenarios.
     Scenarios,
     /// Print an embedded scenario as TOML (a starting point for your own).
+    ///
+    /// In a scenario file `name`, `width`, `height`, `box`, `objects`, `robot_start`,
+    /// `human_start`, `discount` and `horizon` are required; a cell is exactly two integers
+    /// `[x, y]`. These have defaults: `walls` (none), and the sections `[rewards]` and
+    /// `[human_model]`, each of which, or any key of which, may be left out for the paper's
+    /// values: deliver = 10, complete = 50, bump = -1, collision = -50, human_blocked = -20,
+    /// took_intended = -50; rationality = 2, redraw_beta = 1, idle = 0.1, switch = 0.05.
+    /// Unknown keys are errors.
     Scenario {
         /// The scenario's name, e.g. `paper` or `grid-8`.
         name: String,
@@ -132,8 +149,14 @@ pub enum Command {
     Run(RunArgs),
     /// Watch one episode step by step: the grid, the robot's belief, actions and events.
     Watch(WatchArgs),
-    /// Write a model in another format (`.pomdp`, for other POMDP solvers).
+    /// Write a model in another format (`.pomdp` or `.pomdpx`, for other POMDP solvers).
     Export(ExportArgs),
+    /// Write a policy's alpha vectors as a SARSOP `.policy` file (for pomdpsim, pomdpeval or
+    /// SARSOP.jl); `simulate` and `watch` read such files back with `--policy`.
+    ExportPolicy(ExportPolicyArgs),
+    /// Fit human types to recorded episodes (`simulate --traces`) and write them as a
+    /// scenario's `[[human_types]]`.
+    Fit(crate::fit::FitArgs),
 }
 
 /// Flags shared by the commands that build a model.
@@ -299,10 +322,11 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "H")]
     pub human: Option<HumanKind>,
     /// How many episodes.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", default_value_t = 1000)]
     pub episodes: u64,
-    /// The batch seed: the same seed gives the same numbers on any number of threads.
-    #[arg(long, value_name = "S")]
+    /// The batch seed (printed with the results): the same seed gives the same numbers on any
+    /// number of threads.
+    #[arg(long, value_name = "S", default_value_t = 2009)]
     pub seed: u64,
     /// Worker threads [default: all cores].
     #[arg(long, value_name = "T")]
@@ -317,6 +341,10 @@ pub struct SimulateArgs {
     /// Print the table as CSV.
     #[arg(long)]
     pub csv: bool,
+    /// Also write every episode to FILE, one JSON line each (the x of each step and both
+    /// actions), for `tandem fit` (scenarios only).
+    #[arg(long, value_name = "FILE")]
+    pub traces: Option<PathBuf>,
 }
 
 /// `tandem run`.
@@ -375,7 +403,8 @@ pub struct WatchArgs {
     /// Milliseconds between frames when drawing in place.
     #[arg(long, value_name = "MS", default_value_t = 400)]
     pub delay: u64,
-    /// Print every frame one after another, without terminal control codes.
+    /// Print every frame one after another, without terminal control codes (the default when
+    /// stdout is not a terminal, or TERM=dumb).
     #[arg(long)]
     pub frames: bool,
     /// Steps before the episode is cut off [default: as for `simulate`].
@@ -389,10 +418,26 @@ pub struct ExportArgs {
     /// The model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// The output format: pomdp (Cassandra's format).
+    /// The output format: pomdp (Cassandra's format) or pomdpx (SARSOP's XML format).
     #[arg(long, value_name = "FORMAT", value_enum, hide_possible_values = true)]
     pub format: ExportFormat,
     /// The output file (written atomically).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+}
+
+/// `tandem export-policy`.
+#[derive(Debug, Args)]
+pub struct ExportPolicyArgs {
+    /// The policy file (from `tandem solve` with a solver that has alpha vectors).
+    pub policy: PathBuf,
+    /// The model it was solved for.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The output format: sarsop (SARSOP's `.policy` XML).
+    #[arg(long, value_name = "FORMAT", value_enum, hide_possible_values = true)]
+    pub format: PolicyFormat,
+    /// The output file (written by the rule of every output file).
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
 }

@@ -4,7 +4,7 @@
 use std::fmt::Write;
 
 use tandem_model::{Domain, Status};
-use tandem_sim::{DomainView, Trace, TraceStep};
+use tandem_sim::{DomainView, Stat, Summary, Trace, TraceStep};
 
 /// The static drawing of a scenario: walls `###`, the box `[B]`, objects `(i)`, the
 /// robot's start `R` and the human's start `H`.
@@ -72,6 +72,11 @@ pub fn bar(p: f64, width: usize) -> String {
 
 /// Belief bars, one line per hidden value.
 pub fn belief_bars(belief: &[(String, f64)]) -> String {
+    belief_bars_of(belief, 30)
+}
+
+/// Belief bars of `bar_width` characters, one line per value.
+fn belief_bars_of(belief: &[(String, f64)], bar_width: usize) -> String {
     let width = belief
         .iter()
         .map(|(n, _)| n.len())
@@ -80,7 +85,22 @@ pub fn belief_bars(belief: &[(String, f64)]) -> String {
         .max(4);
     let mut out = String::new();
     for (name, p) in belief {
-        let _ = writeln!(out, "  {name:<width$}  {}  {p:.3}", bar(*p, 30));
+        let _ = writeln!(out, "  {name:<width$}  {}  {p:.3}", bar(*p, bar_width));
+    }
+    out
+}
+
+/// Two blocks of lines side by side, the left one padded to its widest line.
+fn beside(left: &str, right: &str) -> String {
+    let (l, r): (Vec<&str>, Vec<&str>) = (left.lines().collect(), right.lines().collect());
+    let width = l.iter().map(|s| s.chars().count()).max().unwrap_or(0);
+    let mut out = String::new();
+    for i in 0..l.len().max(r.len()) {
+        let a = l.get(i).copied().unwrap_or("");
+        let b = r.get(i).copied().unwrap_or("");
+        let pad = width - a.chars().count();
+        let line = format!("{a}{}    {b}", " ".repeat(pad));
+        let _ = writeln!(out, "{}", line.trim_end());
     }
     out
 }
@@ -94,6 +114,10 @@ pub fn frame(domain: Option<&Domain>, trace: &Trace, t: usize, horizon: u32) -> 
             Some(step) => (step.state.as_ref(), &step.belief, Some(step)),
             None => (trace.final_state.as_ref(), &trace.final_belief, None),
         };
+    let marginals = match step {
+        Some(step) => step.marginals.as_ref(),
+        None => trace.final_marginals.as_ref(),
+    };
     let _ = writeln!(out, "step {t} of at most {horizon}");
     if let (Some(d), Some(view)) = (domain, state) {
         out.push_str(&grid(d, view));
@@ -106,15 +130,30 @@ pub fn frame(domain: Option<&Domain>, trace: &Trace, t: usize, horizon: u32) -> 
             load(view.robot_load),
             load(view.human_load)
         );
-        let _ = writeln!(
-            out,
-            "the robot's belief over the human's intention (the human's own: {}):",
-            view.human_intention
-        );
+        if marginals.is_some() {
+            let _ = writeln!(
+                out,
+                "the robot's belief over the human's intention and type (the human's own \
+                 intention: {}):",
+                view.human_intention
+            );
+        } else {
+            let _ = writeln!(
+                out,
+                "the robot's belief over the human's intention (the human's own: {}):",
+                view.human_intention
+            );
+        }
     } else {
         let _ = writeln!(out, "the robot's belief:");
     }
-    out.push_str(&belief_bars(belief));
+    match marginals {
+        Some(m) => out.push_str(&beside(
+            &format!("  intention\n{}", belief_bars_of(&m.intentions, 20)),
+            &format!("  type\n{}", belief_bars_of(&m.types, 20)),
+        )),
+        None => out.push_str(&belief_bars(belief)),
+    }
     match step {
         Some(step) => {
             let human = step
@@ -195,4 +234,51 @@ pub fn pairs(rows: &[(&str, String)]) -> String {
         let _ = writeln!(out, "{k:<width$}  {v}");
     }
     out
+}
+
+/// One row of `tandem run`'s table: the solver, the human (marked `(partial)` when the batch
+/// was interrupted), V(b0), and the means of the batch; `-` for every mean when no episode
+/// finished, rather than zeros from no data.
+pub fn run_row(
+    solver: &str,
+    human: &str,
+    value_b0: f64,
+    s: &Summary,
+    partial: bool,
+) -> Vec<String> {
+    let human = if partial {
+        format!("{human} (partial)")
+    } else {
+        human.to_string()
+    };
+    let mut row = vec![solver.to_string(), human, format!("{value_b0:.2}")];
+    if s.episodes == 0 {
+        row.extend(std::iter::repeat_n("-".to_string(), 9));
+        return row;
+    }
+    let half = |s: &Stat| (s.ci95[1] - s.ci95[0]) / 2.0;
+    row.extend([
+        format!(
+            "{:.2} ± {:.2}",
+            s.discounted_return.mean,
+            half(&s.discounted_return)
+        ),
+        format!("{:.1}", s.steps.mean),
+        format!("{:.0}%", 100.0 * s.completed.mean),
+        format!("{:.2}", s.conflicts.mean),
+        format!("{:.2}", s.collisions.mean),
+        format!("{:.2}", s.human_blocked.mean),
+        format!("{:.2}", s.took_intended.mean),
+        format!("{:.2}", s.robot_deliveries.mean),
+        format!("{:.2}", s.human_deliveries.mean),
+    ]);
+    row
+}
+
+/// Whether frames may be drawn in place with terminal control codes: stdout is a terminal
+/// and `TERM` names one that understands them (not `dumb`). Otherwise, into a pipe, a file
+/// or a dumb terminal, frames are printed one after another.
+pub fn stdout_draws_in_place() -> bool {
+    use std::io::IsTerminal;
+    std::io::stdout().is_terminal() && std::env::var_os("TERM").is_some_and(|t| t != "dumb")
 }

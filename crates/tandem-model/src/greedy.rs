@@ -11,7 +11,8 @@
 //! `tandem simulate SCENARIO --baseline greedy --human H ...` runs it (and `tandem watch`
 //! with `--baseline greedy`); as a library, [`GreedyRobot`] is a `tandem_pomdp::Policy` on
 //! beliefs in the numbering of [`crate::DomainPlanner`] (x by its packed value, intention
-//! labels `0..=k`), which the simulator's generative world gives.
+//! labels `0..=k`, or with human types T (k + 1) values of which it takes the marginal over
+//! the intentions), which the simulator's generative world gives.
 
 use std::sync::Arc;
 
@@ -77,12 +78,17 @@ impl GreedyRobot {
         GreedyRobot { generative }
     }
 
-    /// Its action at x with belief `b` over the labels `0..=k`.
+    /// Its action at x with belief `b` over the hidden values (the labels `0..=k` with one
+    /// type; value h has label h mod (k + 1)).
     pub fn act(&self, x: Observed, b: &[f64]) -> Action {
         let k = self.generative.objects();
+        let mut marginal = [0.0; crate::domain::MAX_LABELS];
+        for (h, &q) in b.iter().enumerate() {
+            marginal[h % (k + 1)] += q;
+        }
         let mut avoid = None;
         let mut best = 0.0;
-        for (label, &q) in b.iter().enumerate().take(k + 1) {
+        for (label, &q) in marginal.iter().enumerate().take(k + 1) {
             if q > best {
                 best = q;
                 avoid = Some(label);

@@ -6,10 +6,12 @@
 //! # Numbering
 //!
 //! An observed part x is numbered by its packed 64-bit value ([`Observed::key`]) and a
-//! belief lists the intention labels `0..=k` ([`Intention::label`]: objects by index, then
-//! `none`), so a `tandem_pomdp::Belief` over this model is `(x.key(), [b(0), ..., b(k)])`
-//! with zeros on the labels x does not allow. This needs a 64-bit `usize`: the model exists
-//! on 64-bit targets only.
+//! belief lists the hidden values of [`Generative`]'s numbering: with one human type the
+//! intention labels `0..=k` ([`Intention::label`]: objects by index, then `none`), so a
+//! `tandem_pomdp::Belief` over this model is `(x.key(), [b(0), ..., b(k)])` with zeros on
+//! the labels x does not allow; with T types (`[[human_types]]`), T (k + 1) values, value
+//! `t (k + 1) + label` being type t with that intention. This needs a 64-bit `usize`: the
+//! model exists on 64-bit targets only.
 //!
 //! # The relaxation
 //!
@@ -29,6 +31,9 @@
 //!
 //! Each delivery at step t earns `deliver · γ^(t - 1)` and the last one also
 //! `complete · γ^(t - 1)`; the estimate at a belief is the expectation over its intentions.
+//! With human types the relaxation values an intention alike for every type (the pace is
+//! that of the scenario's `[human_model]`): it is a guess for the leaves, and the search
+//! above them steps each type by its own form.
 //! Conflicts are left to the search, which sees them in the exact step; the relaxation is a
 //! cheap, informed guess of what follows, computed in time quadratic in the floor objects.
 
@@ -37,7 +42,7 @@ use tandem_pomdp::hash::Checksum64;
 use tandem_pomdp::online::{Outcomes, Particle, ParticleStep, SparseBelief};
 use tandem_pomdp::{Belief, OnlineModel, sample_weighted};
 
-use crate::domain::{Domain, IntentionDist, MAX_LABELS};
+use crate::domain::{Domain, HiddenDist, MAX_HIDDEN, MAX_LABELS};
 use crate::generative::{Generative, State, Successors};
 use crate::greedy::greedy_action;
 use crate::state::{Intention, Observed};
@@ -202,13 +207,15 @@ impl Relaxation {
         }
     }
 
-    /// The expected value over a belief's intentions (labels `idx` with weights `p`).
+    /// The expected value over a belief's hidden values (`idx` with weights `p`; with
+    /// types, value h has the intention of label h mod (k + 1)).
     pub fn belief_value(&self, domain: &Domain, x: Observed, idx: &[u32], p: &[f64]) -> f64 {
         let k = domain.objects();
+        let label = |h: u32| Intention::from_label(h as usize % (k + 1), k);
         let (mut v, mut mass) = (0.0, 0.0);
-        for (&label, &q) in idx.iter().zip(p) {
+        for (&h, &q) in idx.iter().zip(p) {
             if q >= NEGLIGIBLE {
-                v += q * self.value(domain, x, Intention::from_label(label as usize, k));
+                v += q * self.value(domain, x, label(h));
                 mass += q;
             }
         }
@@ -219,7 +226,7 @@ impl Relaxation {
         // cannot happen here, but a caller's belief might be): weigh them all.
         idx.iter()
             .zip(p)
-            .map(|(&label, &q)| q * self.value(domain, x, Intention::from_label(label as usize, k)))
+            .map(|(&h, &q)| q * self.value(domain, x, label(h)))
             .sum()
     }
 }
@@ -284,7 +291,7 @@ impl DomainPlanner {
     /// The belief of the initial state, in this model's numbering.
     pub fn initial_belief(&self) -> Belief {
         let (x, b) = self.generative.initial();
-        belief_of(x, &b, self.generative.objects())
+        belief_of(x, &b, self.generative.hidden_len())
     }
 
     fn domain(&self) -> &Domain {
@@ -298,27 +305,43 @@ fn observed_of(code: usize) -> Observed {
     Observed::from_key(code as u64)
 }
 
-/// A belief over the labels `0..=k` at x, in the planner's numbering.
-pub fn belief_of(x: Observed, b: &IntentionDist, objects: usize) -> Belief {
-    Belief::from_raw(x.key() as usize, b[..=objects].to_vec())
+/// A belief over the first `len` hidden values at x ([`Generative::hidden_len`]: k + 1
+/// labels with one type), in the planner's numbering.
+pub fn belief_of(x: Observed, b: &HiddenDist, len: usize) -> Belief {
+    Belief::from_raw(x.key() as usize, b[..len].to_vec())
 }
 
-/// The intention distribution of a sparse belief over labels.
+/// The distribution of a sparse belief over hidden values.
 #[inline]
-fn dense(b: SparseBelief<'_>) -> IntentionDist {
-    let mut d = [0.0; MAX_LABELS];
+fn dense(b: SparseBelief<'_>) -> HiddenDist {
+    let mut d = [0.0; MAX_HIDDEN];
     for (i, q) in b.iter() {
         d[i as usize] = q;
     }
     d
 }
 
-/// The label of largest probability (the first of equals), if there is any mass.
-fn most_likely(idx: &[u32], p: &[f64]) -> Option<usize> {
+/// The intention label of largest probability (the first of equals), summed over the
+/// types, if there is any mass; hidden value h has label h mod `labels`.
+fn most_likely(idx: &[u32], p: &[f64], labels: usize) -> Option<usize> {
+    if idx.iter().all(|&h| (h as usize) < labels) {
+        // One type: the labels themselves, without a pass to sum.
+        let mut best: Option<(usize, f64)> = None;
+        for (&i, &q) in idx.iter().zip(p) {
+            if best.is_none_or(|(_, b)| q > b) {
+                best = Some((i as usize, q));
+            }
+        }
+        return best.map(|(i, _)| i);
+    }
+    let mut marginal = [0.0; MAX_LABELS];
+    for (&h, &q) in idx.iter().zip(p) {
+        marginal[h as usize % labels] += q;
+    }
     let mut best: Option<(usize, f64)> = None;
-    for (&i, &q) in idx.iter().zip(p) {
-        if best.is_none_or(|(_, b)| q > b) {
-            best = Some((i as usize, q));
+    for (i, &q) in marginal[..labels].iter().enumerate() {
+        if q > 0.0 && best.is_none_or(|(_, b)| q > b) {
+            best = Some((i, q));
         }
     }
     best.map(|(i, _)| i)
@@ -346,7 +369,7 @@ impl OnlineModel for DomainPlanner {
     }
 
     fn hidden_len(&self, _observed: usize) -> usize {
-        self.generative.objects() + 1
+        self.generative.hidden_len()
     }
 
     fn is_terminal(&self, b: SparseBelief<'_>) -> bool {
@@ -362,9 +385,9 @@ impl OnlineModel for DomainPlanner {
             &mut next,
         );
         out.reset(next.expected_reward());
-        let k = self.generative.objects();
+        let n = self.generative.hidden_len();
         for s in &next {
-            let posterior = s.belief[..=k]
+            let posterior = s.belief[..n]
                 .iter()
                 .enumerate()
                 .filter(|&(_, &q)| q > 0.0)
@@ -380,7 +403,7 @@ impl OnlineModel for DomainPlanner {
 
     fn default_action(&self, b: SparseBelief<'_>) -> usize {
         let k = self.generative.objects();
-        let avoid = most_likely(b.idx, b.p).filter(|&g| g < k);
+        let avoid = most_likely(b.idx, b.p, k + 1).filter(|&g| g < k);
         greedy_action(self.domain(), observed_of(b.observed), avoid).index()
     }
 
@@ -393,18 +416,19 @@ impl OnlineModel for DomainPlanner {
     }
 
     fn step_particle(&self, s: Particle, a: usize, rng: &mut dyn Rng) -> ParticleStep {
-        let k = self.generative.objects();
+        // The type never changes: it rides along in the hidden value.
+        let (t, y) = self.generative.hidden_value(s.hidden as usize);
         let state = State {
             x: observed_of(s.observed),
-            y: Intention::from_label(s.hidden as usize, k),
+            y,
         };
         let step = self
             .generative
-            .sample(state, crate::state::Action::from_index(a), rng);
+            .sample_as(t, state, crate::state::Action::from_index(a), rng);
         ParticleStep {
             next: Particle {
                 observed: step.next.x.key() as usize,
-                hidden: step.next.y.label(k) as u32,
+                hidden: self.generative.hidden_index(t, step.next.y) as u32,
             },
             observation: 0,
             reward: step.reward,
@@ -416,21 +440,18 @@ impl OnlineModel for DomainPlanner {
     }
 
     fn particle_value(&self, s: Particle) -> f64 {
-        let k = self.generative.objects();
-        self.relaxation.value(
-            self.domain(),
-            observed_of(s.observed),
-            Intention::from_label(s.hidden as usize, k),
-        )
+        let (_, g) = self.generative.hidden_value(s.hidden as usize);
+        self.relaxation
+            .value(self.domain(), observed_of(s.observed), g)
     }
 
     fn particle_action(&self, s: Particle) -> usize {
         let k = self.generative.objects();
-        let avoid = (s.hidden as usize) < k;
+        let label = s.hidden as usize % (k + 1);
         greedy_action(
             self.domain(),
             observed_of(s.observed),
-            avoid.then_some(s.hidden as usize),
+            (label < k).then_some(label),
         )
         .index()
     }

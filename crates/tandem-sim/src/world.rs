@@ -7,7 +7,7 @@
 
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use tandem_humans::Human;
+use tandem_humans::{Human, HumanKind};
 use tandem_model::{Action, Domain, DomainModel, Event, Events, Intention, Observed, Status};
 use tandem_pomdp::{Belief, BeliefError, Momdp};
 
@@ -89,6 +89,20 @@ pub trait World {
     /// Names of the hidden values of x, for traces.
     fn hidden_names(&self, observed: usize) -> Vec<String>;
 
+    /// With several human types: the belief's marginals over the types and over the
+    /// intentions, named, for traces (`None` with one type or no human).
+    fn marginals(&self, belief: &Belief) -> Option<Marginals> {
+        let _ = belief;
+        None
+    }
+
+    /// The belief's probability of the true human's type, where the human is one of
+    /// several listed types (`None` otherwise).
+    fn type_posterior(&self, belief: &Belief) -> Option<f64> {
+        let _ = belief;
+        None
+    }
+
     /// Names of the robot's actions.
     fn action_name(&self, action: usize) -> String;
 }
@@ -110,12 +124,22 @@ fn domain_view(d: &Domain, x: Observed, human: &dyn Human) -> DomainView {
     }
 }
 
+/// A belief's marginals: over the human types, and over the intentions (each named).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Marginals {
+    /// Each type's probability, in the scenario's order.
+    pub types: Vec<(String, f64)>,
+    /// Each intention's probability, summed over the types (`o0`, ..., `none`).
+    pub intentions: Vec<(String, f64)>,
+}
+
 /// The arranging-objects mission with a simulated human.
 pub struct DomainWorld<'a> {
     domain: &'a DomainModel,
     momdp: &'a Momdp,
     human: Box<dyn Human>,
     x: Observed,
+    true_type: Option<usize>,
 }
 
 impl<'a> DomainWorld<'a> {
@@ -126,7 +150,33 @@ impl<'a> DomainWorld<'a> {
             domain,
             momdp,
             human,
+            true_type: None,
         }
+    }
+
+    /// A world with a human of this kind, which knows the human's type among the model's
+    /// types ([`HumanKind::true_type`]) when there are several, for the `type_posterior`
+    /// metric.
+    pub fn of_kind(domain: &'a DomainModel, momdp: &'a Momdp, kind: HumanKind) -> Self {
+        let d = domain.domain();
+        let world = DomainWorld::new(domain, momdp, kind.build());
+        let t = if d.num_types() > 1 {
+            kind.true_type(d)
+        } else {
+            None
+        };
+        world.with_true_type(t)
+    }
+
+    /// The same world, its human being of type `t` of the model (`None`: unknown).
+    pub fn with_true_type(mut self, t: Option<usize>) -> Self {
+        self.true_type = t;
+        self
+    }
+
+    /// The model's type of the simulated human, if known.
+    pub fn true_type(&self) -> Option<usize> {
+        self.true_type
     }
 
     /// The true observed part now.
@@ -192,11 +242,19 @@ impl World for DomainWorld<'_> {
     }
 
     fn fallback_belief(&self, observed: usize) -> Belief {
-        // The model's prior at x': the redraw there, over the intentions reachable with x'.
+        // The model's prior at x': each type's prior times where its intention restarts
+        // there (the redraw, for a Boltzmann type), over the hidden values reachable with
+        // x'. With one type the prior is 1 and this is the redraw.
         let sp = self.domain.space();
-        let k = self.domain.domain().objects();
-        let prior = self.domain.domain().redraw(sp.observed(observed));
-        let mut probs: Vec<f64> = sp.intentions(observed).map(|g| prior[g.label(k)]).collect();
+        let d = self.domain.domain();
+        let k = d.objects();
+        let xv = sp.observed(observed);
+        let restarts: Vec<tandem_model::IntentionDist> =
+            (0..d.num_types()).map(|t| d.type_restart(t, xv)).collect();
+        let mut probs: Vec<f64> = sp
+            .hidden(observed)
+            .map(|(t, g)| d.human_type(t).prior * restarts[t][g.label(k)])
+            .collect();
         let total: f64 = probs.iter().sum();
         if total > 0.0 {
             probs.iter_mut().for_each(|p| *p /= total);
@@ -214,9 +272,53 @@ impl World for DomainWorld<'_> {
     fn hidden_names(&self, observed: usize) -> Vec<String> {
         self.domain
             .space()
-            .intentions(observed)
-            .map(Intention::name)
+            .hidden(observed)
+            .map(|(t, g)| self.domain.hidden_name(t, g))
             .collect()
+    }
+
+    fn marginals(&self, belief: &Belief) -> Option<Marginals> {
+        let d = self.domain.domain();
+        if d.num_types() < 2 {
+            return None;
+        }
+        let k = d.objects();
+        let mut types = vec![0.0; d.num_types()];
+        let mut intentions = vec![0.0; k + 1];
+        for ((t, g), &p) in self
+            .domain
+            .space()
+            .hidden(belief.observed())
+            .zip(belief.probs())
+        {
+            types[t] += p;
+            intentions[g.label(k)] += p;
+        }
+        Some(Marginals {
+            types: types
+                .into_iter()
+                .enumerate()
+                .map(|(t, p)| (d.human_type(t).name.clone(), p))
+                .collect(),
+            intentions: intentions
+                .into_iter()
+                .enumerate()
+                .map(|(l, p)| (Intention::from_label(l, k).name(), p))
+                .collect(),
+        })
+    }
+
+    fn type_posterior(&self, belief: &Belief) -> Option<f64> {
+        let t = self.true_type?;
+        Some(
+            self.domain
+                .space()
+                .hidden(belief.observed())
+                .zip(belief.probs())
+                .filter(|((u, _), _)| *u == t)
+                .map(|(_, &p)| p)
+                .sum(),
+        )
     }
 }
 
@@ -311,6 +413,7 @@ pub struct GenerativeWorld<'a> {
     generative: &'a tandem_model::Generative,
     human: Box<dyn Human>,
     x: Observed,
+    true_type: Option<usize>,
 }
 
 #[cfg(target_pointer_width = "64")]
@@ -321,7 +424,23 @@ impl<'a> GenerativeWorld<'a> {
             x: generative.domain().initial(),
             generative,
             human,
+            true_type: None,
         }
+    }
+
+    /// A world with a human of this kind, which knows the human's type among the model's
+    /// types ([`HumanKind::true_type`]) when there are several, for the `type_posterior`
+    /// metric (as [`DomainWorld::of_kind`]).
+    pub fn of_kind(generative: &'a tandem_model::Generative, kind: HumanKind) -> Self {
+        let d = generative.domain();
+        let t = if d.num_types() > 1 {
+            kind.true_type(d)
+        } else {
+            None
+        };
+        let mut world = GenerativeWorld::new(generative, kind.build());
+        world.true_type = t;
+        world
     }
 
     /// The true observed part now.
@@ -341,7 +460,7 @@ impl World for GenerativeWorld<'_> {
         let (x, b) = self.generative.initial();
         self.x = x;
         self.human.reset(d, x, rng);
-        let belief = tandem_model::belief_of(x, &b, d.objects());
+        let belief = tandem_model::belief_of(x, &b, self.generative.hidden_len());
         Ok(Start {
             observed: belief.observed(),
             belief,
@@ -372,12 +491,12 @@ impl World for GenerativeWorld<'_> {
         outcome: &Outcome,
         out: &mut Vec<f64>,
     ) -> Result<f64, BeliefError> {
-        let k = self.generative.objects();
-        let mut b = [0.0; tandem_model::MAX_LABELS];
+        let n = self.generative.hidden_len();
+        let mut b = [0.0; tandem_model::MAX_HIDDEN];
         for (q, &p) in b.iter_mut().zip(belief.probs()) {
             *q = p;
         }
-        let mut next = [0.0; tandem_model::MAX_LABELS];
+        let mut next = [0.0; tandem_model::MAX_HIDDEN];
         let x = Observed::from_key(belief.observed() as u64);
         let x_next = Observed::from_key(outcome.observed as u64);
         let p = self
@@ -391,37 +510,44 @@ impl World for GenerativeWorld<'_> {
             });
         }
         out.clear();
-        out.extend_from_slice(&next[..=k]);
+        out.extend_from_slice(&next[..n]);
         Ok(p)
     }
 
     fn fallback_belief(&self, observed: usize) -> Belief {
-        // The model's prior at x': the redraw there (over the intentions x' allows).
+        // The model's prior at x': each type's prior times where its intention restarts
+        // there (the redraw, for a Boltzmann type), over the intentions x' allows, as in
+        // `DomainWorld`. With one type the prior is 1 and this is the redraw.
         let d = self.generative.domain();
         let x = Observed::from_key(observed as u64);
         let k = d.objects();
-        let mut prior = d.redraw(x);
+        let l = k + 1;
+        let n = self.generative.hidden_len();
         let allowed = d.consistent_intentions(x);
-        let mut total = 0.0;
-        for (label, p) in prior.iter_mut().enumerate().take(k + 1) {
-            if allowed & (1 << label) == 0 {
-                *p = 0.0;
+        let mut prior = [0.0; tandem_model::MAX_HIDDEN];
+        for t in 0..d.num_types() {
+            let restart = d.type_restart(t, x);
+            let w = d.human_type(t).prior;
+            for label in 0..l {
+                if allowed & (1 << label) != 0 {
+                    prior[t * l + label] = w * restart[label];
+                }
             }
-            total += *p;
         }
+        let total: f64 = prior[..n].iter().sum();
         if total > 0.0 {
-            prior.iter_mut().for_each(|p| *p /= total);
+            prior[..n].iter_mut().for_each(|p| *p /= total);
         } else {
-            let n = allowed.count_ones() as f64;
-            for (label, p) in prior.iter_mut().enumerate().take(k + 1) {
-                *p = if allowed & (1 << label) != 0 {
-                    1.0 / n
+            let m = (allowed.count_ones() as usize * d.num_types()) as f64;
+            for (h, p) in prior[..n].iter_mut().enumerate() {
+                *p = if allowed & (1 << (h % l)) != 0 {
+                    1.0 / m
                 } else {
                     0.0
                 };
             }
         }
-        tandem_model::belief_of(x, &prior, k)
+        tandem_model::belief_of(x, &prior, n)
     }
 
     fn view(&self) -> Option<DomainView> {
@@ -429,10 +555,52 @@ impl World for GenerativeWorld<'_> {
     }
 
     fn hidden_names(&self, _observed: usize) -> Vec<String> {
-        let k = self.generative.objects();
-        (0..=k)
-            .map(|label| Intention::from_label(label, k).name())
+        let g = self.generative;
+        let d = g.domain();
+        (0..g.hidden_len())
+            .map(|h| {
+                let (t, intention) = g.hidden_value(h);
+                if d.num_types() == 1 {
+                    intention.name()
+                } else {
+                    format!("{}-{}", d.human_type(t).name, intention.name())
+                }
+            })
             .collect()
+    }
+
+    fn marginals(&self, belief: &Belief) -> Option<Marginals> {
+        let g = self.generative;
+        let d = g.domain();
+        if d.num_types() < 2 {
+            return None;
+        }
+        let k = d.objects();
+        let mut types = vec![0.0; d.num_types()];
+        let mut intentions = vec![0.0; k + 1];
+        for (h, &p) in belief.probs().iter().enumerate() {
+            let (t, intention) = g.hidden_value(h);
+            types[t] += p;
+            intentions[intention.label(k)] += p;
+        }
+        Some(Marginals {
+            types: types
+                .into_iter()
+                .enumerate()
+                .map(|(t, p)| (d.human_type(t).name.clone(), p))
+                .collect(),
+            intentions: intentions
+                .into_iter()
+                .enumerate()
+                .map(|(l, p)| (Intention::from_label(l, k).name(), p))
+                .collect(),
+        })
+    }
+
+    fn type_posterior(&self, belief: &Belief) -> Option<f64> {
+        let t = self.true_type?;
+        let l = self.generative.objects() + 1;
+        Some(belief.probs()[t * l..(t + 1) * l].iter().sum())
     }
 
     fn action_name(&self, action: usize) -> String {

@@ -43,8 +43,8 @@ use crate::search::{SarsopStyleSearch, SearchConfig};
 pub struct PomcpSettings {
     /// Simulations per decision.
     pub simulations: u32,
-    /// States drawn from the belief at each decision [default: the simulations, at most
-    /// [`POMCP_MAX_PARTICLES`](crate::POMCP_MAX_PARTICLES)].
+    /// States drawn from the belief at each decision [default: the simulations; at most
+    /// [`POMCP_MAX_PARTICLES`](crate::POMCP_MAX_PARTICLES), or the settings are refused].
     pub particles: Option<u32>,
     /// The most steps a simulation takes [default: until γ^t < 0.01, at most 1000]; also the
     /// rollout depth unless that is given.
@@ -480,8 +480,9 @@ pub struct Solved {
 /// The report's clock starts here, so set-up (starting bounds, belief grids, point
 /// collection) counts in its time, and the budget's deadline and memory limit bound set-up
 /// as they bound the iterations. Errors are refusals before solving (an undiscounted model,
-/// a model too large for the solver, settings out of range) or a stop during a set-up that
-/// has no policy to keep yet ([`SolverError::Stopped`]).
+/// values that could overflow ([`tandem_pomdp::Momdp::check_value_scale`]), a model too
+/// large for the solver, settings out of range) or a stop during a set-up that has no policy
+/// to keep yet ([`SolverError::Stopped`]).
 ///
 /// ```
 /// use tandem_pomdp::parse_pomdp;
@@ -511,6 +512,7 @@ pub fn solve(
     let started = Instant::now();
     spec.check()?;
     let model = &problem.model;
+    model.check_value_scale()?;
     let c = &spec.convergence;
     let alpha = |o: Outcome<AlphaVectorPolicy>| (SolvedPolicy::AlphaVectors(o.policy), o.report);
     let (policy, report) = match &spec.solver {

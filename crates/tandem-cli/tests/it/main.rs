@@ -3,6 +3,10 @@
 mod bad_inputs;
 mod cli;
 mod common;
+mod formats;
 mod interrupt;
+mod numeric_flags;
 mod online;
+mod output;
 mod solvers;
+mod types;

@@ -9,3 +9,4 @@ mod planning;
 mod properties;
 mod scenario;
 mod size;
+mod types;

@@ -2,3 +2,4 @@
 
 mod generative_world;
 mod sim;
+mod types;
