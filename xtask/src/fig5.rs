@@ -179,8 +179,13 @@ pub fn online_policy(generative: &Generative, simulations: u32) -> OnlinePolicy 
         .expect("the figure's settings are valid")
 }
 
-/// Computes Figure 5. `progress` hears about every stage.
-pub fn fig5(config: &Fig5Config, progress: &mut dyn FnMut(&str)) -> (Fig5, Fig5Timings) {
+/// Computes Figure 5 for the robots named in `robots` (of [`FIG5_ROBOTS`]; `cargo xtask
+/// reproduce` runs them all, the tests the cheap ones). `progress` hears about every stage.
+pub fn fig5(
+    config: &Fig5Config,
+    robots: &[&str],
+    progress: &mut dyn FnMut(&str),
+) -> (Fig5, Fig5Timings) {
     let mut results = Vec::new();
     let mut timings = Vec::new();
     let mut not_enumerated = Vec::new();
@@ -226,6 +231,9 @@ pub fn fig5(config: &Fig5Config, progress: &mut dyn FnMut(&str)) -> (Fig5, Fig5T
         let online = online_policy(&generative, config.simulations);
         let greedy = GreedyRobot::new(Arc::new(generative.clone()));
         for (robot, policy) in [("online", &online as &dyn Policy), ("greedy", &greedy)] {
+            if !robots.contains(&robot) {
+                continue;
+            }
             for &(human, kind, episodes) in &humans {
                 progress(&format!("{name}: {robot} against the {human} human"));
                 let timed = Timed::new(policy);
@@ -245,6 +253,9 @@ pub fn fig5(config: &Fig5Config, progress: &mut dyn FnMut(&str)) -> (Fig5, Fig5T
                 objects: k,
                 momdp_bytes_bound: stats.momdp_bytes_bound,
             });
+            continue;
+        }
+        if !robots.contains(&"qmdp") {
             continue;
         }
         progress(&format!("{name}: building and solving the model for QMDP"));

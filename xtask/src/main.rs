@@ -22,7 +22,7 @@ use std::process::{Command, ExitCode};
 use std::time::Instant;
 
 use xtask::fig4::{Fig4Config, SOLVERS, fig4, fig4_svg};
-use xtask::fig5::{Fig5Config, fig5, fig5_svg};
+use xtask::fig5::{FIG5_ROBOTS, Fig5Config, fig5, fig5_svg};
 use xtask::figures::{Fig2Config, Fig3Config, PeakMemory, fig2, fig3};
 use xtask::fixtures::{diff, fixture_text};
 use xtask::plot::{fig2_svg, fig3_svg};
@@ -122,7 +122,9 @@ fn reproduce(check: bool) -> ExitCode {
     let (f4, timings4) = fig4(&Fig4Config::full(), &SOLVERS, &mut |m| log("figure 4", m));
     eprintln!("figure 4 computed in {:.1} s", t4.elapsed().as_secs_f64());
     let t5 = Instant::now();
-    let (f5, timings5) = fig5(&Fig5Config::full(), &mut |m| log("figure 5", m));
+    let (f5, timings5) = fig5(&Fig5Config::full(), &FIG5_ROBOTS, &mut |m| {
+        log("figure 5", m)
+    });
     eprintln!("figure 5 computed in {:.1} s", t5.elapsed().as_secs_f64());
     let fixtures = [
         ("fig2.json", fixture_text(&f2)),

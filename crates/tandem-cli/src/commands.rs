@@ -29,8 +29,8 @@ use crate::cli::{
     SimulateArgs, SolveArgs, WatchArgs,
 };
 use crate::load::{
-    Enumerate, Limits, Model, human_bytes, load_model, load_model_and_policy, load_model_as,
-    load_policy_file, model_file, save_policy, write_atomic,
+    Enumerate, Limits, Model, human_bytes, load_model_and_policy, load_model_as, load_policy_file,
+    model_file, save_policy, write_atomic,
 };
 use crate::progress::{episodes_bar, spinner};
 use crate::render;
@@ -60,12 +60,17 @@ fn limits(args: &ModelArgs) -> Limits {
 }
 
 fn model(args: &ModelArgs) -> Result<Model> {
+    model_as(args, Enumerate::Always)
+}
+
+/// Loads the model, enumerating a scenario as `enumerate` says.
+fn model_as(args: &ModelArgs, enumerate: Enumerate) -> Result<Model> {
     // A phase of its own: building grid-12 takes seconds, and a Ctrl-C then exits at once.
     let bar = spinner(&format!(
         "loading {}",
         args.model.as_deref().unwrap_or("paper")
     ));
-    let model = load_model(args.model.as_deref(), limits(args));
+    let model = load_model_as(args.model.as_deref(), limits(args), enumerate);
     bar.finish_and_clear();
     model
 }
@@ -342,7 +347,7 @@ fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode
     } else {
         Enumerate::Always
     };
-    let model = load_model_as(args.model.model.as_deref(), limits(&args.model), enumerate)?;
+    let model = model_as(&args.model, enumerate)?;
     check_values(&model)?;
     crate::keep_results_on_interrupt();
     let bar = spinner(&format!("solving {} with {}", model.label(), plan.spec));

@@ -8,7 +8,8 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use tandem_model::{
-    BuildError, Domain, DomainModel, DomainPlanner, Generative, Scenario, ScenarioStats,
+    BuildError, Domain, DomainModel, DomainPlanner, Generative, Scenario, ScenarioError,
+    ScenarioStats,
 };
 use tandem_pomdp::AlphaVectorPolicy;
 use tandem_pomdp::Momdp;
@@ -201,10 +202,19 @@ pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
 /// [`load_model`], enumerating a scenario as `enumerate` says.
 pub fn load_model_as(spec: Option<&str>, limits: Limits, enumerate: Enumerate) -> Result<Model> {
     let spec = spec.unwrap_or("paper");
-    if let Ok(scenario) = Scenario::embedded(spec) {
-        return scenario_model(spec.to_string(), scenario, limits, enumerate);
-    }
     let path = PathBuf::from(spec);
+    match Scenario::embedded(spec) {
+        Ok(scenario) => return scenario_model(spec.to_string(), scenario, limits, enumerate),
+        // A member of the grid-N-kK family beyond the limits, and no file of that name: the
+        // limit it passes, by name.
+        Err(e)
+            if !matches!(e, ScenarioError::Unknown { .. })
+                && fs::symlink_metadata(&path).is_err() =>
+        {
+            return Err(UsageError(format!("scenario {spec}: {e}")).into());
+        }
+        Err(_) => {}
+    }
     // `symlink_metadata` so that a dangling link or a link loop is read (and reported as
     // such) rather than taken for a scenario name.
     if fs::symlink_metadata(&path).is_err() {

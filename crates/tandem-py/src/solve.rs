@@ -148,7 +148,7 @@ pub struct Settings<'a, 'py> {
     pub points: Option<usize>,
     /// The seed of PBVI, Perseus and POMCP.
     pub seed: Option<u64>,
-    /// POMCP's simulations per decision.
+    /// POMCP's (or online's) simulations per decision.
     pub simulations: Option<u32>,
     /// POMCP's particles.
     pub particles: Option<u32>,
@@ -247,7 +247,8 @@ pub fn spec_from_settings(solver: &str, s: &Settings<'_, '_>) -> PyResult<Solver
             SolverKind::Pbvi(c) => c.seed = seed,
             SolverKind::Perseus(c) => c.seed = seed,
             SolverKind::Pomcp(p) => p.seed = seed,
-            _ => return Err(not_for("seed", "pbvi, perseus and pomcp", name)),
+            SolverKind::Online(o) => o.seed = seed,
+            _ => return Err(not_for("seed", "pbvi, perseus, pomcp and online", name)),
         }
     }
     if let Some(points) = s.points {
@@ -257,36 +258,61 @@ pub fn spec_from_settings(solver: &str, s: &Settings<'_, '_>) -> PyResult<Solver
             _ => return Err(not_for("points", "pbvi and perseus", name)),
         }
     }
-    let pomcp_settings = [
-        ("simulations", s.simulations.is_some()),
-        ("particles", s.particles.is_some()),
-        ("depth", s.depth.is_some()),
-        ("rollout_depth", s.rollout_depth.is_some()),
-        ("exploration", s.exploration.is_some()),
+    // Each planner setting with the solvers it applies to.
+    let planner_settings = [
+        ("simulations", s.simulations.is_some(), "pomcp and online"),
+        ("depth", s.depth.is_some(), "pomcp and online"),
+        (
+            "rollout_depth",
+            s.rollout_depth.is_some(),
+            "pomcp and online",
+        ),
+        ("exploration", s.exploration.is_some(), "pomcp and online"),
+        ("particles", s.particles.is_some(), "pomcp"),
     ];
+    let refuse_others = |applies: &[&str]| -> PyResult<()> {
+        match planner_settings
+            .iter()
+            .find(|(_, given, to)| *given && !applies.contains(to))
+        {
+            Some((setting, _, to)) => Err(not_for(setting, to, name)),
+            None => Ok(()),
+        }
+    };
+    if let Some(c) = s.exploration
+        && !(c.is_finite() && c >= 0.0)
+    {
+        return Err(error(format!(
+            "exploration={c}: the exploration constant must be a finite number at least 0"
+        )));
+    }
     match &mut spec.solver {
         SolverKind::Pomcp(p) => {
+            refuse_others(&["pomcp and online", "pomcp"])?;
             if let Some(n) = s.simulations {
                 p.simulations = n;
             }
             p.particles = s.particles;
             p.depth = s.depth;
             p.rollout_depth = s.rollout_depth;
-            if let Some(c) = s.exploration {
-                if !(c.is_finite() && c >= 0.0) {
-                    return Err(error(format!(
-                        "exploration={c}: the exploration constant must be a finite number at \
-                         least 0"
-                    )));
-                }
-                p.exploration = Some(c);
-            }
+            p.exploration = s.exploration;
         }
-        _ => {
-            if let Some((setting, _)) = pomcp_settings.iter().find(|(_, given)| *given) {
-                return Err(not_for(setting, "pomcp", name));
+        SolverKind::Online(o) => {
+            refuse_others(&["pomcp and online"])?;
+            let c = &mut o.planner;
+            if let Some(n) = s.simulations {
+                c.budget = tandem_solvers::DecisionBudget::Simulations(n);
             }
+            c.max_depth = s.depth;
+            if let Some(d) = s.rollout_depth {
+                c.rollout_depth = d;
+            }
+            if let Some(e) = s.exploration {
+                c.exploration = e;
+            }
+            c.check().map_err(|e| error(format!("online: {e}")))?;
         }
+        _ => refuse_others(&[])?,
     }
     match (spec.solver.measures_gap(), s.target_gap, s.epsilon) {
         (true, Some(g), _) => spec = spec.with_target(target_gap(g)?),
@@ -341,15 +367,16 @@ fn check_values(model: &Model) -> PyResult<()> {
 }
 
 /// Solves `model` with `solver` (any of tandem's: "qmdp", "mmdp", "belief-mdp", "fib",
-/// "blind", "pbvi", "perseus", "sarsop", "exact", "pomcp", "value-iteration") and returns
-/// the `Policy`, whose `report` says what the run computed. Settings are those of `tandem
+/// "blind", "pbvi", "perseus", "sarsop", "exact", "pomcp", "online", "value-iteration") and
+/// returns the `Policy`, whose `report` says what the run computed. Settings are those of `tandem
 /// solve`, each refused by a solver it does not apply to: `epsilon` (the residual target,
 /// 1e-6 by default), `target_gap` (sarsop: a gap, or a percentage of the lower bound as
 /// "1%"; 1e-3 by default), `max_iterations`, `time_limit` (seconds), `max_memory` (bytes
 /// or "8G": what a belief grid, or what pbvi, perseus and sarsop grow, may take),
 /// `threads` (for parallel sweeps), `sweep` ("gauss-seidel" or "jacobi"), `resolution`
 /// (belief-mdp), `points` and `seed` (pbvi, perseus), `simulations`, `particles`, `depth`,
-/// `rollout_depth`, `exploration` and `seed` (pomcp).
+/// `rollout_depth`, `exploration` and `seed` (pomcp; all but `particles` also online, whose
+/// `exploration` is a fraction of the reward range).
 ///
 /// The GIL is released while it runs. Ctrl-C stops the solver within a second and raises
 /// `tandem.Interrupted` (a `KeyboardInterrupt`) whose `partial` attribute is the best

@@ -1,10 +1,11 @@
 //! The figures, recomputed: Figure 2's sizes, iterations and values on the paper's grids,
-//! Figure 3's simulated metrics on `paper` and Figure 4's robots with one model and with
-//! three human types, snapshotted, and checked against the committed fixtures that
-//! `cargo xtask reproduce` wrote.
+//! Figure 3's simulated metrics on `paper`, Figure 4's robots with one model and with
+//! three human types and Figure 5's robots as the workspace fills up, snapshotted, and
+//! checked against the committed fixtures that `cargo xtask reproduce` wrote.
 
 use serde_json::Value;
 use xtask::fig4::{Fig4Config, fig4};
+use xtask::fig5::{Fig5Config, fig5};
 use xtask::figures::{Fig2Config, Fig3Config, NoPeak, fig2, fig3};
 use xtask::fixtures::fixture_text;
 
@@ -156,4 +157,75 @@ fn figure_4_one_model_against_three_types() {
     assert!(get("three types", "fickle").type_posterior.is_none());
     assert!(get("three types", "random").type_posterior.is_some());
     assert!(get("one model", "random").type_posterior.is_none());
+}
+
+#[test]
+fn figure_5_planning_as_the_workspace_fills_up() {
+    // The greedy robot in full, and the online planner against the closest-first human on
+    // the emptiest and the fullest grid; online against the model human and QMDP on its
+    // enumerated models take minutes and are recomputed by `cargo xtask reproduce --check`.
+    let full = Fig5Config::full();
+    let (greedy, _) = fig5(&full, &["greedy"], &mut |_| {});
+    let some = Fig5Config {
+        objects: vec![3, 16],
+        humans: full
+            .humans
+            .iter()
+            .filter(|h| h.name == "closest-first")
+            .cloned()
+            .collect(),
+        ..full.clone()
+    };
+    let (online, _) = fig5(&some, &["online"], &mut |_| {});
+    let (greedy_text, online_text) = (fixture_text(&greedy), fixture_text(&online));
+    insta::assert_snapshot!(format!("{greedy_text}\n{online_text}"));
+    let fixture = committed("fig5.json");
+    let recomputed: Value = serde_json::from_str(&greedy_text).unwrap();
+    assert_eq!(recomputed["config"], fixture["config"]);
+    assert_eq!(recomputed["not_enumerated"], fixture["not_enumerated"]);
+    let rows = fixture["results"].as_array().unwrap();
+    let online_rows: Value = serde_json::from_str(&online_text).unwrap();
+    for row in recomputed["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(online_rows["results"].as_array().unwrap())
+    {
+        assert!(
+            rows.contains(row),
+            "fixtures/fig5.json is stale ({row}): run `cargo xtask reproduce`"
+        );
+    }
+    // What the figure shows, on the fixture (every row of which `reproduce --check`
+    // recomputes): against the model human, the online planner's 95% interval lies above the
+    // greedy robot's at every object count, and where QMDP runs the planner's mean return is
+    // within 5% of QMDP's.
+    let get = |k: u64, robot: &str| {
+        rows.iter()
+            .find(|r| r["objects"] == k && r["robot"] == robot && r["human"] == "model")
+            .map(|r| {
+                let s = &r["metrics"]["discounted_return"];
+                (
+                    s["mean"].as_f64().unwrap(),
+                    s["ci95"][0].as_f64().unwrap(),
+                    s["ci95"][1].as_f64().unwrap(),
+                )
+            })
+    };
+    for &k in &full.objects {
+        let (online, greedy) = (
+            get(k as u64, "online").unwrap(),
+            get(k as u64, "greedy").unwrap(),
+        );
+        assert!(
+            online.1 > greedy.2,
+            "{k} objects: {online:?} against {greedy:?}"
+        );
+        if let Some(qmdp) = get(k as u64, "qmdp") {
+            assert!(
+                online.0 >= qmdp.0 - 0.05 * qmdp.0.abs(),
+                "{k} objects: {online:?} against QMDP's {qmdp:?}"
+            );
+        }
+    }
 }

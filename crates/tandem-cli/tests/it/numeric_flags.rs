@@ -53,6 +53,8 @@ fn kind(arg: &Arg) -> Kind {
         TypeId::of::<FitKind>(),
         TypeId::of::<HumanKind>(),
         TypeId::of::<ProgressMode>(),
+        TypeId::of::<tandem_cli::cli::RolloutArg>(),
+        TypeId::of::<tandem_cli::cli::BaselineArg>(),
     ]) {
         Kind::Other
     } else {
@@ -194,12 +196,16 @@ fn every_numeric_flag_refuses_extreme_values_as_a_usage_error() {
             let flag = format!("--{}", arg.get_long().expect("a long flag"));
             // The solver a solve flag applies to: the first that accepts an ordinary value
             // (the flag's default, or 1).
-            let ordinary = arg
-                .get_default_values()
-                .first()
-                .map_or("1".to_string(), |v| v.to_string_lossy().into_owned());
+            // (A decision's tree needs more than a byte: --decision-memory takes a size.)
+            let ordinary = match flag.as_str() {
+                "--decision-memory" => "64M".to_string(),
+                _ => arg
+                    .get_default_values()
+                    .first()
+                    .map_or("1".to_string(), |v| v.to_string_lossy().into_owned()),
+            };
             let solver = if name == "solve" {
-                ["qmdp", "belief-mdp", "pbvi", "sarsop", "pomcp"]
+                ["qmdp", "belief-mdp", "pbvi", "sarsop", "pomcp", "online"]
                     .into_iter()
                     .find(|s| {
                         let mut args = base(name, &flag, s);

@@ -241,7 +241,7 @@ fn scenarios_beyond_the_limits_are_refused_naming_the_limit_even_for_online() {
     // 17 objects: one more than the packed observed part holds.
     let mut toml = String::from(
         "name = \"crowded\"\nwidth = 10\nheight = 10\nbox = [5, 5]\nrobot_start = [9, 9]\n\
-         human_start = [5, 0]\nobjects = [",
+         human_start = [5, 0]\ndiscount = 0.95\nhorizon = 200\nobjects = [",
     );
     let cells: Vec<String> = (0..17)
         .map(|i| format!("[{}, {}]", i % 9, 1 + i / 9))

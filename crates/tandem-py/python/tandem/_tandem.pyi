@@ -65,14 +65,15 @@ def solve(
     exploration: Optional[float] = None,
 ) -> Policy:
     """Solves ``model`` with ``solver`` ("qmdp", "mmdp", "belief-mdp", "fib", "blind",
-    "pbvi", "perseus", "sarsop", "exact", "pomcp", "value-iteration") and returns the
+    "pbvi", "perseus", "sarsop", "exact", "pomcp", "online", "value-iteration") and returns the
     policy, with its ``report``. The settings are those of ``tandem solve``, each refused by
     a solver it does not apply to: ``epsilon`` (residual target, 1e-6), ``target_gap``
     (sarsop: a gap, or "1%" of the lower bound; 1e-3), ``max_iterations``, ``time_limit``
     (seconds), ``max_memory`` (what a belief grid or a growing solver may take; "8G"),
     ``threads``, ``sweep`` ("gauss-seidel" or "jacobi"), ``resolution`` (belief-mdp),
     ``points`` and ``seed`` (pbvi, perseus), ``simulations``, ``particles``, ``depth``,
-    ``rollout_depth``, ``exploration`` and ``seed`` (pomcp).
+    ``rollout_depth``, ``exploration`` and ``seed`` (pomcp; all but ``particles`` also
+    online, whose ``exploration`` is a fraction of the reward range).
 
     The GIL is released while it runs. Ctrl-C stops the solver within a second and raises
     ``tandem.Interrupted``, whose ``partial`` is the best policy so far (termination
