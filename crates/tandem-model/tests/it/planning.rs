@@ -200,7 +200,7 @@ fn the_greedy_robot_waits_rather_than_bump_and_acts_on_the_planners_beliefs() {
     let g = Generative::new(d.clone());
     let robot = GreedyRobot::new(std::sync::Arc::new(g.clone()));
     let (x, b) = g.initial();
-    let belief = belief_of(x, &b, g.objects());
+    let belief = belief_of(x, &b, g.hidden_len());
     // b0 here: object 0 with weight e^-2, none with 0.1: the object is the most likely.
     assert!(b[0] > b[1]);
     let mut rng = ChaCha8Rng::seed_from_u64(0);

@@ -61,3 +61,49 @@ fn the_generative_world_replays_the_domain_world_step_for_step() {
         }
     }
 }
+
+/// The same names' marginals (types or intentions) to 1e-12.
+fn assert_same_marginal(a: &[(String, f64)], b: &[(String, f64)], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}");
+    for ((na, pa), (nb, pb)) in a.iter().zip(b) {
+        assert_eq!(na, nb, "{what}");
+        assert!((pa - pb).abs() < 1e-12, "{what}: {na}: {pa} vs {pb}");
+    }
+}
+
+#[test]
+fn with_human_types_the_generative_world_tracks_the_typed_belief_as_the_momdp_does() {
+    // paper with three types: the hidden part is (type, intention) in both worlds, named
+    // alike (`rational-o0`, ...), and the belief over it, its marginals and the posterior
+    // on the true type agree step for step.
+    let dm = crate::types::typed_paper();
+    let momdp = dm.momdp();
+    let g = Generative::new(dm.domain().clone());
+    assert_eq!(g.hidden_len(), 3 * 4);
+    for human in [HumanKind::Model, HumanKind::ClosestFirst, HumanKind::Random] {
+        for episode in 0..6 {
+            let mut a = DomainWorld::of_kind(&dm, &momdp, human);
+            let mut b = GenerativeWorld::of_kind(&g, human);
+            let (ma, ta) = run_episode(&mut a, &Random, 5, episode, 50, true).unwrap();
+            let (mb, tb) = run_episode(&mut b, &Random, 5, episode, 50, true).unwrap();
+            let what = format!("{human} episode {episode}");
+            assert_eq!(ma.steps, mb.steps, "{what}");
+            assert_eq!(ma.discounted_return, mb.discounted_return, "{what}");
+            let (pa, pb) = (ma.type_posterior.unwrap(), mb.type_posterior.unwrap());
+            assert!((pa - pb).abs() < 1e-12, "{what}: {pa} vs {pb}");
+            let (ta, tb) = (ta.unwrap(), tb.unwrap());
+            for (sa, sb) in ta.steps.iter().zip(&tb.steps) {
+                let what = format!("{what} step {}", sa.t);
+                assert_eq!(sa.state, sb.state, "{what}");
+                assert_same_belief(&sa.belief, &sb.belief, &what);
+                let (ka, kb) = (
+                    sa.marginals.as_ref().unwrap(),
+                    sb.marginals.as_ref().unwrap(),
+                );
+                assert_same_marginal(&ka.types, &kb.types, &what);
+                assert_same_marginal(&ka.intentions, &kb.intentions, &what);
+            }
+            assert_same_belief(&ta.final_belief, &tb.final_belief, "final");
+        }
+    }
+}
