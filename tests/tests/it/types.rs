@@ -5,9 +5,14 @@ use std::sync::Arc;
 
 use rand_chacha::rand_core::SeedableRng;
 
-use tandem_model::{DomainModel, HumanModelParams, HumanType, Scenario, TypeKind};
-use tandem_pomdp::{Belief, Policy};
-use tandem_solvers::{Budget, PomcpSettings, Problem, SolverKind, SolverSpec, Target, solve};
+use tandem_model::{
+    DomainModel, DomainPlanner, Generative, HumanModelParams, HumanType, Scenario, TypeKind,
+};
+use tandem_pomdp::{Belief, OnlineModel, Policy};
+use tandem_solvers::{
+    Budget, OnlineConfig, OnlineSettings, PomcpSettings, Problem, SolverKind, SolverSpec, Target,
+    solve, solve_online,
+};
 use tandem_testkit::solving::{belief_mdp, pbvi, perseus, spec};
 
 fn ty(name: &str, prior: f64, kind: TypeKind) -> HumanType {
@@ -106,6 +111,9 @@ fn every_solver_of_the_catalog_runs_on_a_typed_model() {
         spec("sarsop").max_iterations(200),
         spec("value-iteration"),
         SolverSpec::new(SolverKind::Pomcp(pomcp)),
+        SolverSpec::new(SolverKind::Online(OnlineSettings::new(
+            OnlineConfig::simulations(200),
+        ))),
     ];
     let mut seen: Vec<&str> = Vec::new();
     let mut values = std::collections::BTreeMap::new();
@@ -123,6 +131,26 @@ fn every_solver_of_the_catalog_runs_on_a_typed_model() {
     assert!(values["fib"] <= values["qmdp"] + 1e-9);
     assert!(values["blind"] <= values["sarsop"] + 1e-9);
     assert!(values["sarsop"] <= values["fib"] + 1e-9);
+    // The online planner on the typed generative model (nothing enumerated) plans from the
+    // same b0, over (type, intention) in Generative's numbering.
+    let planner = Arc::new(DomainPlanner::new(Generative::new(dm.domain().clone())));
+    let online = solve_online(
+        &SolverSpec::new(SolverKind::Online(OnlineSettings::new(
+            OnlineConfig::simulations(200),
+        ))),
+        Arc::clone(&planner) as Arc<dyn OnlineModel>,
+        &Budget::unlimited(),
+    )
+    .unwrap();
+    let b0 = planner.initial_belief();
+    assert_eq!(b0.probs().len(), 3 * 4);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    assert!(online.policy.action(&b0, &mut rng) < 5);
+    assert!(
+        online.report.value_b0 > values["blind"],
+        "{values:?} {}",
+        online.report.value_b0
+    );
     // Every catalog solver but exact (tiny models only) ran.
     for name in SolverKind::NAMES {
         if name != "exact" {
