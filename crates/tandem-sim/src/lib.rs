@@ -1,15 +1,16 @@
 //! The simulation loop of tandem, written once: a robot policy acts in a [`World`] (the
 //! arranging-objects mission with a simulated human, with the belief tracked in the
-//! enumerated model or, for scenarios never enumerated, through the generative model; or
-//! any model sampled through its generative step), its belief is updated only from what it sees, and each episode's
-//! events and returns are recorded. Batches run in parallel with rayon and give the same
-//! numbers on 1 thread or 16: episode i draws from its own `rand_chacha` streams, derived
-//! from (batch seed, i), and results are gathered in episode order.
+//! enumerated model or, for scenarios never enumerated, through the generative model
+//! (`GenerativeWorld`); or any model sampled through its generative step), its belief is
+//! updated only from what it sees, and each episode's events and returns are recorded.
+//! Batches run in parallel with rayon and give the same numbers on 1 thread or 16: episode
+//! i draws from its own `rand_chacha` streams, derived from (batch seed, i), and results
+//! are gathered in episode order.
 //!
 //! With several human types in the robot's model, a world that knows its human's type
-//! ([`DomainWorld::of_kind`]) reports the `type_posterior` metric: the robot's belief in
-//! the true type after the episode's last step (the mass of the hidden values of that
-//! type). It is left out with one type, where it would be 1 by construction. Traces carry
+//! ([`DomainWorld::of_kind`], and `GenerativeWorld::of_kind` without enumeration) reports
+//! the `type_posterior` metric: the robot's belief in the true type after the episode's
+//! last step (the mass of the hidden values of that type). It is left out with one type, where it would be 1 by construction. Traces carry
 //! the belief's marginals over types and intentions, and [`episode_record`] turns a trace
 //! into the line `tandem fit` reads.
 
