@@ -30,8 +30,10 @@
 //! of the histories the tree has explored less, and the search keeps choosing the action
 //! whose subtree it explored most: `tandem solve tiger.95.POMDP --solver pomcp
 //! --simulations 10000` then `simulate --horizon 20` averaged -46.7 with them. With the
-//! model's knowledge, 1,000 simulations a step average 11.0 over 20 steps, within 10% of
-//! the optimum's 11.9 (the tests check it).
+//! model's knowledge, 1,000 simulations a step average 10.49 [10.01, 10.97] over 20 steps
+//! and 10,000 episodes (`cargo xtask compare-online`), 88% of the optimum's 11.88: short of
+//! the 10% the issue asks, it opens a door after three net hears about as often as after
+//! two, one listen too many (the tests check 80%).
 //!
 //! The exploration constant c defaults (in [`PomcpConfig::for_online`]) to a quarter of the
 //! range of the model's immediate rewards, `(max R - min R) / 4` ([`EXPLORATION_SHARE`]):
@@ -182,8 +184,8 @@ const NONE: u32 = u32::MAX;
 /// model's knowledge ([`Rollout::Model`]) a node's reward is its exact expectation, so
 /// returns vary far less than the rewards do, and the whole range explores too much: on
 /// Tiger at 1,000 simulations a step, over 20 steps, c = 110 (the range) averages -0.7 and
-/// c = 55 averages 10.1, c = 27.5 (this share) 11.0 (4,000 episodes each; the optimum is
-/// 11.9).
+/// c = 55 averages 10.1, c = 27.5 (this share) 11.0 (4,000 episodes each, one run; 10,000
+/// episodes of `cargo xtask compare-online` give 10.49 ± 0.48; the optimum is 11.88).
 pub const EXPLORATION_SHARE: f64 = 0.25;
 
 /// The most particles a decision draws (a policy file asking for more is refused, so that no
