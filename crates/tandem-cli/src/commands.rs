@@ -10,25 +10,27 @@ use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 use serde_json::{Value, json};
 use tandem_humans::HumanKind;
+use tandem_model::GreedyRobot;
 use tandem_model::Scenario;
 use tandem_pomdp::Policy;
 use tandem_pomdp::format::pomdpx::{PomdpxWriteError, write_pomdpx};
 use tandem_pomdp::format::sarsop_policy::{SarsopPolicyWriteError, write_sarsop_policy};
 use tandem_sim::{
-    BatchConfig, BatchResult, DomainWorld, ModelWorld, Stat, Summary, run_batch, run_episode,
+    BatchConfig, BatchResult, DomainWorld, GenerativeWorld, ModelWorld, Stat, Summary, run_batch,
+    run_episode,
 };
 use tandem_solvers::policy_file::PolicyPayload;
 use tandem_solvers::{Report, SolverKind, Target, TerminationReason};
 
 use crate::UsageError;
+use crate::cli::{BaselineArg, SolverArgs, SweepArg};
 use crate::cli::{
     Command, ExportArgs, ExportFormat, ExportPolicyArgs, InfoArgs, ModelArgs, RunArgs,
     SimulateArgs, SolveArgs, WatchArgs,
 };
-use crate::cli::{SolverArgs, SweepArg};
 use crate::load::{
-    Limits, Model, human_bytes, load_model, load_policy, load_policy_file, model_file, save_policy,
-    write_atomic,
+    Enumerate, Limits, Model, human_bytes, load_model_and_policy, load_model_as, load_policy_file,
+    model_file, save_policy, write_atomic,
 };
 use crate::progress::{episodes_bar, spinner};
 use crate::render;
@@ -51,18 +53,24 @@ pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     }
 }
 
+fn limits(args: &ModelArgs) -> Limits {
+    Limits {
+        max_bytes: args.max_memory,
+    }
+}
+
 fn model(args: &ModelArgs) -> Result<Model> {
+    model_as(args, Enumerate::Always)
+}
+
+/// Loads the model, enumerating a scenario as `enumerate` says.
+fn model_as(args: &ModelArgs, enumerate: Enumerate) -> Result<Model> {
     // A phase of its own: building grid-12 takes seconds, and a Ctrl-C then exits at once.
     let bar = spinner(&format!(
         "loading {}",
         args.model.as_deref().unwrap_or("paper")
     ));
-    let model = load_model(
-        args.model.as_deref(),
-        Limits {
-            max_bytes: args.max_memory,
-        },
-    );
+    let model = load_model_as(args.model.as_deref(), limits(args), enumerate);
     bar.finish_and_clear();
     model
 }
@@ -118,8 +126,15 @@ fn scenario(name: &str) -> Result<ExitCode> {
 }
 
 fn info(args: InfoArgs) -> Result<ExitCode> {
-    let model = model(&args.model)?;
-    let m = model.momdp();
+    let model = load_model_as(
+        args.model.model.as_deref(),
+        limits(&args.model),
+        Enumerate::IfItFits,
+    )?;
+    if let Model::Generative { planner, stats, .. } = &model {
+        return info_unenumerated(&model, planner.generative().domain(), stats, args.json);
+    }
+    let m = model.momdp()?;
     let mmdp_states = model.domain().map(|d| d.mmdp().num_states());
     if args.json {
         let mut v = json!({
@@ -177,6 +192,63 @@ fn info(args: InfoArgs) -> Result<ExitCode> {
         }
     }
     print!("{}", render::pairs(&rows));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `info` for a scenario too large to enumerate: its sizes from upper bounds computed
+/// without enumerating.
+fn info_unenumerated(
+    model: &Model,
+    domain: &tandem_model::Domain,
+    stats: &tandem_model::ScenarioStats,
+    json: bool,
+) -> Result<ExitCode> {
+    let discount = domain.scenario().discount;
+    if json {
+        print_json(&json!({
+            "model": model.label(),
+            "kind": "scenario",
+            "enumerated": false,
+            "cells": stats.cells,
+            "objects": stats.objects,
+            "hidden_values": stats.hidden_values,
+            "observed_states_bound": stats.observed_bound,
+            "states_bound": stats.states_bound,
+            "transitions_bound": stats.transitions_bound,
+            "bytes_bound": stats.momdp_bytes_bound,
+            "actions": tandem_model::ACTIONS,
+            "discount": discount,
+        }))?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("{}", model.label());
+    print!("{}", render::scenario_grid(domain));
+    println!("R robot start, H human start, (i) object i, [B] box, ### wall");
+    let rows = vec![
+        ("cells", stats.cells.to_string()),
+        ("objects", stats.objects.to_string()),
+        ("hidden values per x", stats.hidden_values.to_string()),
+        (
+            "observed parts |X|",
+            format!("at most {}", stats.observed_bound),
+        ),
+        ("states |S|", format!("at most {}", stats.states_bound)),
+        (
+            "transitions",
+            format!("at most {}", stats.transitions_bound),
+        ),
+        (
+            "memory if enumerated",
+            format!("at most {}", human_bytes(stats.momdp_bytes_bound)),
+        ),
+        ("actions", tandem_model::ACTIONS.to_string()),
+        ("discount", discount.to_string()),
+    ];
+    print!("{}", render::pairs(&rows));
+    println!(
+        "not enumerated (above --max-memory): plan online with `--solver online`, or run \
+         `--baseline greedy`"
+    );
     Ok(ExitCode::SUCCESS)
 }
 
@@ -250,16 +322,16 @@ fn termination_text(report: &Report) -> String {
 /// Refuses a model whose discounted values could overflow (the solvers check it too; this
 /// names the model and refuses before any work).
 fn check_values(model: &Model) -> Result<()> {
-    model
-        .momdp()
-        .check_value_scale()
+    // A scenario that was not enumerated has the domain's validated constant rewards.
+    let Ok(m) = model.momdp() else {
+        return Ok(());
+    };
+    m.check_value_scale()
         .with_context(|| model.label().to_string())
 }
 
 fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     output::check(&args.output, model_file(args.model.model.as_deref()))?;
-    let model = model(&args.model)?;
-    check_values(&model)?;
     let flags = RunFlags {
         epsilon: args.epsilon,
         max_iterations: args.max_iterations,
@@ -269,11 +341,22 @@ fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode
         resolution: args.resolution,
     };
     let plan = plan(&args.solver, &flags, Arc::clone(&interrupt))?;
+    // The online planners never enumerate a scenario: they plan on its generative model.
+    let enumerate = if plan.spec.solver.is_online() {
+        Enumerate::Never
+    } else {
+        Enumerate::Always
+    };
+    let model = model_as(&args.model, enumerate)?;
+    check_values(&model)?;
     crate::keep_results_on_interrupt();
     let bar = spinner(&format!("solving {} with {}", model.label(), plan.spec));
     let solved = with_threads(args.threads, || run_solver(&model, &plan, &bar))??;
     bar.finish_and_clear();
-    let file = tandem_solvers::policy_file::PolicyFile::of_solved(&solved, model.momdp());
+    let file = match model.planner() {
+        Some(p) => tandem_solvers::policy_file::PolicyFile::of_online(&solved, &**p),
+        None => tandem_solvers::policy_file::PolicyFile::of_solved(&solved, model.momdp()?),
+    };
     let bytes = save_policy(&args.output, &file)?;
     let report = &solved.report;
     let interrupted = report.termination == TerminationReason::Interrupted;
@@ -327,14 +410,14 @@ fn horizon(flag: Option<u32>, model: &Model) -> Result<u32> {
         flags::warn_long_horizon(h, "--horizon");
         return Ok(h);
     }
-    match model.domain() {
+    match model.semantics() {
         Some(d) => {
-            let h = d.domain().scenario().horizon;
+            let h = d.scenario().horizon;
             flags::warn_long_horizon(h, &format!("the horizon of {}", model.label()));
             Ok(h)
         }
         None => {
-            let g = model.momdp().discount();
+            let g = model.momdp()?.discount();
             if g >= 1.0 {
                 return Err(UsageError(format!(
                     "{} is undiscounted: give --horizon",
@@ -352,12 +435,12 @@ fn horizon(flag: Option<u32>, model: &Model) -> Result<u32> {
 
 /// Checks `--human` against the kind of model.
 fn human_for(model: &Model, human: Option<HumanKind>) -> Result<Option<HumanKind>> {
-    match (model.domain(), human) {
-        (Some(_), None) => Err(UsageError(
+    match (model.is_scenario(), human) {
+        (true, None) => Err(UsageError(
             "--human is required for a scenario: random, closest-first, model or fickle".into(),
         )
         .into()),
-        (None, Some(_)) => Err(UsageError(format!(
+        (false, Some(_)) => Err(UsageError(format!(
             "--human applies to scenarios only; {} is a plain POMDP with no human",
             model.label()
         ))
@@ -375,23 +458,62 @@ fn batch(
     interrupt: &AtomicBool,
 ) -> Result<BatchResult> {
     let progress = |n: u64| bar.set_position(n);
-    let result = match (model.domain(), human) {
-        (Some(d), Some(h)) => run_batch(
-            || DomainWorld::of_kind(d, model.momdp(), h),
+    let result = match (model, human) {
+        (Model::Generative { planner, .. }, Some(h)) => run_batch(
+            || GenerativeWorld::of_kind(planner.generative(), h),
             policy,
             config,
             &progress,
             Some(interrupt),
         )?,
-        _ => run_batch(
-            || ModelWorld::new(model.momdp()),
+        (Model::Scenario { domain, momdp, .. }, Some(h)) => run_batch(
+            || DomainWorld::of_kind(domain, momdp, h),
             policy,
             config,
             &progress,
             Some(interrupt),
         )?,
+        _ => {
+            let momdp = model.momdp()?;
+            run_batch(
+                || ModelWorld::new(momdp),
+                policy,
+                config,
+                &progress,
+                Some(interrupt),
+            )?
+        }
     };
     Ok(result)
+}
+
+/// The robot of `simulate` and `watch`: a policy file, or a hand-written baseline, with
+/// the model it acts in (a baseline never enumerates the scenario) and its name.
+fn robot(
+    args: &ModelArgs,
+    policy: Option<&std::path::Path>,
+    baseline: Option<BaselineArg>,
+    interrupt: &Arc<AtomicBool>,
+) -> Result<(Model, Box<dyn Policy>, String)> {
+    if let Some(BaselineArg::Greedy) = baseline {
+        let model = load_model_as(args.model.as_deref(), limits(args), Enumerate::Never)?;
+        let Some(planner) = model.planner() else {
+            return Err(UsageError(format!(
+                "--baseline greedy needs a scenario; {} is a plain POMDP",
+                model.label()
+            ))
+            .into());
+        };
+        let greedy = GreedyRobot::new(Arc::new(planner.generative().clone()));
+        return Ok((model, Box::new(greedy), "greedy".to_string()));
+    }
+    let path = policy.expect("clap requires --policy without --baseline");
+    let (model, loaded) = load_model_and_policy(args.model.as_deref(), limits(args), path)?;
+    // An online planner's decisions stop early on Ctrl-C too, so the batch sees it at once.
+    let policy = loaded
+        .policy
+        .with_budget(tandem_solvers::Budget::unlimited().with_interrupt(Arc::clone(interrupt)));
+    Ok((model, Box::new(policy), loaded.solver))
 }
 
 fn stat_json(s: &Stat) -> Value {
@@ -414,17 +536,21 @@ fn summary_json(summary: &Summary) -> Value {
 }
 
 fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
-    let model = model(&args.model)?;
-    let human = human_for(&model, args.human)?;
-    let horizon = horizon(args.horizon, &model)?;
     if args.episodes == 0 {
         return Err(UsageError("--episodes must be at least 1".into()).into());
     }
-    let loaded = load_policy(&args.policy, &model, args.model.max_memory)?;
-    // An online planner's decisions stop early on Ctrl-C too, so the batch sees it at once.
-    let policy = loaded
-        .policy
-        .with_budget(tandem_solvers::Budget::unlimited().with_interrupt(Arc::clone(&interrupt)));
+    let (model, policy, solver) = robot(
+        &args.model,
+        args.policy.as_deref(),
+        args.baseline,
+        &interrupt,
+    )?;
+    let human = human_for(&model, args.human)?;
+    let horizon = horizon(args.horizon, &model)?;
+    let policy_name = match &args.policy {
+        Some(p) => p.display().to_string(),
+        None => solver.clone(),
+    };
     let config = BatchConfig {
         episodes: args.episodes,
         seed: args.seed,
@@ -434,10 +560,10 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
     let bar = episodes_bar(args.episodes, "simulating");
     let result = match &args.traces {
         Some(path) => with_threads(args.threads, || {
-            crate::fit::batch_with_traces(&model, &policy, human, config, &bar, &interrupt, path)
+            crate::fit::batch_with_traces(&model, &*policy, human, config, &bar, &interrupt, path)
         })??,
         None => with_threads(args.threads, || {
-            batch(&model, &policy, human, config, &bar, &interrupt)
+            batch(&model, &*policy, human, config, &bar, &interrupt)
         })??,
     };
     bar.finish_and_clear();
@@ -446,8 +572,8 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
     if args.json {
         print_json(&json!({
             "model": model.label(),
-            "policy": args.policy.display().to_string(),
-            "solver": loaded.solver,
+            "policy": policy_name,
+            "solver": solver,
             "human": human_name,
             "episodes": s.episodes,
             "requested_episodes": args.episodes,
@@ -473,8 +599,8 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
         println!(
             "{}: policy {} ({}), human {human_name}, {} episodes{}, seed {}, horizon {horizon}",
             model.label(),
-            args.policy.display(),
-            loaded.solver,
+            policy_name,
+            solver,
             s.episodes,
             if result.partial {
                 format!(" (PARTIAL: interrupted, {} requested)", args.episodes)
@@ -703,22 +829,31 @@ fn run_solve(
 }
 
 fn watch(args: WatchArgs) -> Result<ExitCode> {
-    let model = model(&args.model)?;
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let (model, policy, _) = robot(
+        &args.model,
+        args.policy.as_deref(),
+        args.baseline,
+        &interrupt,
+    )?;
     let human = human_for(&model, args.human)?;
     let horizon = horizon(args.horizon, &model)?;
-    let policy = load_policy(&args.policy, &model, args.model.max_memory)?.policy;
-    let (_, trace) = match (model.domain(), human) {
-        (Some(d), Some(h)) => {
-            let mut world = DomainWorld::of_kind(d, model.momdp(), h);
-            run_episode(&mut world, &policy, args.seed, 0, horizon, true)?
+    let (_, trace) = match (&model, human) {
+        (Model::Generative { planner, .. }, Some(h)) => {
+            let mut world = GenerativeWorld::of_kind(planner.generative(), h);
+            run_episode(&mut world, &*policy, args.seed, 0, horizon, true)?
+        }
+        (Model::Scenario { domain, momdp, .. }, Some(h)) => {
+            let mut world = DomainWorld::of_kind(domain, momdp, h);
+            run_episode(&mut world, &*policy, args.seed, 0, horizon, true)?
         }
         _ => {
-            let mut world = ModelWorld::new(model.momdp());
-            run_episode(&mut world, &policy, args.seed, 0, horizon, true)?
+            let mut world = ModelWorld::new(model.momdp()?);
+            run_episode(&mut world, &*policy, args.seed, 0, horizon, true)?
         }
     };
     let trace = trace.expect("traced");
-    let domain = model.domain().map(|d| d.domain());
+    let domain = model.semantics();
     let plain = args.frames || !render::stdout_draws_in_place();
     let mut out = std::io::stdout().lock();
     for t in 0..=trace.steps.len() {
@@ -743,12 +878,13 @@ fn watch(args: WatchArgs) -> Result<ExitCode> {
 fn export(args: ExportArgs) -> Result<ExitCode> {
     output::check(&args.output, model_file(args.model.model.as_deref()))?;
     let model = model(&args.model)?;
+    let m = model.momdp()?;
     write_atomic(&args.output, |f| {
         let w = std::io::BufWriter::new(f);
         match args.format {
             ExportFormat::Pomdp => match model.domain() {
                 Some(d) => d.export_pomdp(w),
-                None => tandem_pomdp::write_pomdp(model.momdp(), w),
+                None => tandem_pomdp::write_pomdp(m, w),
             }
             .map_err(|e| match e {
                 tandem_pomdp::format::WriteError::Io(io) => io,
@@ -757,7 +893,7 @@ fn export(args: ExportArgs) -> Result<ExitCode> {
             // A scenario's x is the observed variable, its hidden part the hidden one.
             ExportFormat::Pomdpx => {
                 let named = model.domain().map(|d| d.named_momdp());
-                let m = named.as_ref().unwrap_or(model.momdp());
+                let m = named.as_ref().unwrap_or(m);
                 write_pomdpx(m, w).map_err(|e| match e {
                     PomdpxWriteError::Io(io) => io,
                     other => std::io::Error::other(other.to_string()),
@@ -765,7 +901,7 @@ fn export(args: ExportArgs) -> Result<ExitCode> {
             }
         }
     })?;
-    let m = model.momdp();
+    let m = model.momdp()?;
     let size = std::fs::metadata(&args.output)
         .map(|m| m.len())
         .unwrap_or(0);
@@ -804,20 +940,17 @@ fn export_policy(args: ExportPolicyArgs) -> Result<ExitCode> {
         ))
         .into());
     };
-    let policy = table.to_policy(model.momdp()).map_err(|what| {
+    let m = model.momdp()?;
+    let policy = table.to_policy(m).map_err(|what| {
         anyhow::anyhow!("cannot use the policy {}: {what}", args.policy.display())
     })?;
     let name = model.label().to_string();
     write_atomic(&args.output, |f| {
-        write_sarsop_policy(
-            &policy.vectors,
-            model.momdp(),
-            &name,
-            std::io::BufWriter::new(f),
-        )
-        .map_err(|e| match e {
-            SarsopPolicyWriteError::Io(io) => io,
-            other => std::io::Error::other(other.to_string()),
+        write_sarsop_policy(&policy.vectors, m, &name, std::io::BufWriter::new(f)).map_err(|e| {
+            match e {
+                SarsopPolicyWriteError::Io(io) => io,
+                other => std::io::Error::other(other.to_string()),
+            }
         })
     })?;
     let size = std::fs::metadata(&args.output)
@@ -829,7 +962,7 @@ fn export_policy(args: ExportPolicyArgs) -> Result<ExitCode> {
         human_bytes(size),
         policy.vectors.len(),
         file.solver,
-        model.momdp().num_observed(),
+        m.num_observed(),
     );
     Ok(ExitCode::SUCCESS)
 }

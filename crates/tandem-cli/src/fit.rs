@@ -15,7 +15,9 @@ use tandem_humans::fit::{Fit, FitConfig, FitKind, fit};
 use tandem_humans::record::parse_episodes;
 use tandem_model::{Domain, Scenario};
 use tandem_pomdp::Policy;
-use tandem_sim::{BatchConfig, BatchResult, DomainWorld, episode_record, run_batch_traced};
+use tandem_sim::{
+    BatchConfig, BatchResult, DomainWorld, GenerativeWorld, episode_record, run_batch_traced,
+};
 
 use crate::UsageError;
 use crate::load::{Model, write_atomic};
@@ -301,27 +303,39 @@ pub fn batch_with_traces(
     interrupt: &AtomicBool,
     path: &Path,
 ) -> Result<BatchResult> {
-    let (Some(domain), Some(human)) = (model.domain(), human) else {
+    let (Some(d), Some(human)) = (model.semantics(), human) else {
         return Err(UsageError(format!(
             "--traces applies to scenarios only; {} is a plain POMDP with no human",
             model.label()
         ))
         .into());
     };
-    let momdp = model.momdp();
     let progress = |n: u64| bar.set_position(n);
-    let d = domain.domain();
-    let (result, lines) = run_batch_traced(
-        || DomainWorld::of_kind(domain, momdp, human),
-        policy,
-        config,
-        &progress,
-        Some(interrupt),
-        &|_, trace| {
-            episode_record(d, trace, Some(human))
-                .map(|r| serde_json::to_string(&r).expect("records serialise"))
-        },
-    )?;
+    let keep = |_, trace: &tandem_sim::Trace| {
+        episode_record(d, trace, Some(human))
+            .map(|r| serde_json::to_string(&r).expect("records serialise"))
+    };
+    let (result, lines) = match model {
+        // A scenario that was not enumerated: the same records from the generative world.
+        Model::Generative { planner, .. } => run_batch_traced(
+            || GenerativeWorld::of_kind(planner.generative(), human),
+            policy,
+            config,
+            &progress,
+            Some(interrupt),
+            &keep,
+        )?,
+        Model::Scenario { domain, momdp, .. } => run_batch_traced(
+            || DomainWorld::of_kind(domain, momdp, human),
+            policy,
+            config,
+            &progress,
+            Some(interrupt),
+            &keep,
+        )?,
+        // `semantics` is `None` for a plain POMDP, refused above.
+        Model::Pomdp { .. } => unreachable!("a plain POMDP has no domain"),
+    };
     write_atomic(path, |f| {
         let mut w = std::io::BufWriter::new(f);
         for line in lines.iter().filter_map(|(_, l)| l.as_ref()) {

@@ -7,7 +7,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
-use tandem_model::{BuildError, DomainModel, Scenario};
+use tandem_model::{
+    BuildError, Domain, DomainModel, DomainPlanner, Generative, Scenario, ScenarioError,
+    ScenarioStats,
+};
 use tandem_pomdp::AlphaVectorPolicy;
 use tandem_pomdp::Momdp;
 use tandem_pomdp::format::pomdpx::parse_pomdpx_bytes;
@@ -29,6 +32,18 @@ pub enum Model {
         /// The explicit MOMDP.
         momdp: Arc<Momdp>,
     },
+    /// A scenario that was not enumerated: its generative model, which the online planners
+    /// and the greedy robot plan on.
+    Generative {
+        /// The scenario's name (or file).
+        label: String,
+        /// The generative model as online planners see it.
+        planner: Arc<DomainPlanner>,
+        /// Its sizes, computed without enumerating.
+        stats: ScenarioStats,
+        /// Why it was not enumerated, when it was asked to be and did not fit.
+        refused: Option<BuildError>,
+    },
     /// A `.pomdp` file.
     Pomdp {
         /// The file.
@@ -38,26 +53,70 @@ pub enum Model {
     },
 }
 
+/// Whether to enumerate a scenario's states when loading it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Enumerate {
+    /// Always (the solvers but the online ones, export, run): a scenario too large for the
+    /// memory limit is refused, naming the online planner.
+    Always,
+    /// If it fits the memory limit; otherwise keep its generative model (info).
+    IfItFits,
+    /// Never: its generative model only (online planners, the greedy robot).
+    Never,
+}
+
 impl Model {
-    /// The model the robot plans with.
-    pub fn momdp(&self) -> &Arc<Momdp> {
+    /// The enumerated model the robot plans with, or why there is none (a scenario that was
+    /// not enumerated: the error names the online planner).
+    pub fn momdp(&self) -> Result<&Arc<Momdp>> {
         match self {
-            Model::Scenario { momdp, .. } | Model::Pomdp { momdp, .. } => momdp,
+            Model::Scenario { momdp, .. } | Model::Pomdp { momdp, .. } => Ok(momdp),
+            Model::Generative {
+                refused: Some(e), ..
+            } => Err(anyhow::Error::new(e.clone())),
+            Model::Generative { label, .. } => bail!(
+                "scenario {label} was not enumerated: only the online planners (`--solver \
+                 online` or `pomcp`) and `--baseline greedy` plan on it without its states"
+            ),
         }
     }
 
     /// How the model was named.
     pub fn label(&self) -> &str {
         match self {
-            Model::Scenario { label, .. } | Model::Pomdp { label, .. } => label,
+            Model::Scenario { label, .. }
+            | Model::Generative { label, .. }
+            | Model::Pomdp { label, .. } => label,
         }
     }
 
-    /// The domain, for a scenario.
+    /// The enumerated domain, for a scenario that was enumerated.
     pub fn domain(&self) -> Option<&DomainModel> {
         match self {
             Model::Scenario { domain, .. } => Some(domain),
+            Model::Generative { .. } | Model::Pomdp { .. } => None,
+        }
+    }
+
+    /// The domain's semantics, for any scenario.
+    pub fn semantics(&self) -> Option<&Domain> {
+        match self {
+            Model::Scenario { domain, .. } => Some(domain.domain()),
+            Model::Generative { planner, .. } => Some(planner.generative().domain()),
             Model::Pomdp { .. } => None,
+        }
+    }
+
+    /// Whether the model is a scenario (enumerated or not), which has a human.
+    pub fn is_scenario(&self) -> bool {
+        self.semantics().is_some()
+    }
+
+    /// The generative model, for a scenario that was not enumerated.
+    pub fn planner(&self) -> Option<&Arc<DomainPlanner>> {
+        match self {
+            Model::Generative { planner, .. } => Some(planner),
+            _ => None,
         }
     }
 }
@@ -135,13 +194,27 @@ fn extension(path: &Path) -> Option<String> {
 }
 
 /// Loads the model named by `spec`: an embedded scenario, a scenario TOML file or a
-/// `.pomdp` file; `paper` when none is given.
+/// `.pomdp` file; `paper` when none is given. Scenarios are enumerated.
 pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
+    load_model_as(spec, limits, Enumerate::Always)
+}
+
+/// [`load_model`], enumerating a scenario as `enumerate` says.
+pub fn load_model_as(spec: Option<&str>, limits: Limits, enumerate: Enumerate) -> Result<Model> {
     let spec = spec.unwrap_or("paper");
-    if let Ok(scenario) = Scenario::embedded(spec) {
-        return scenario_model(spec.to_string(), scenario, limits);
-    }
     let path = PathBuf::from(spec);
+    match Scenario::embedded(spec) {
+        Ok(scenario) => return scenario_model(spec.to_string(), scenario, limits, enumerate),
+        // A member of the grid-N-kK family beyond the limits, and no file of that name: the
+        // limit it passes, by name.
+        Err(e)
+            if !matches!(e, ScenarioError::Unknown { .. })
+                && fs::symlink_metadata(&path).is_err() =>
+        {
+            return Err(UsageError(format!("scenario {spec}: {e}")).into());
+        }
+        Err(_) => {}
+    }
     // `symlink_metadata` so that a dangling link or a link loop is read (and reported as
     // such) rather than taken for a scenario name.
     if fs::symlink_metadata(&path).is_err() {
@@ -197,7 +270,7 @@ pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
         .map_err(|_| anyhow::anyhow!("{} is not UTF-8 text", path.display()))?;
     let scenario = Scenario::from_toml(&text)
         .with_context(|| format!("{} is not a valid scenario", path.display()))?;
-    scenario_model(spec.to_string(), scenario, limits)
+    scenario_model(spec.to_string(), scenario, limits, enumerate)
 }
 
 /// A `.pomdp` parse error in the words of the command line: a model too large to load is
@@ -254,8 +327,44 @@ fn looks_like_toml(bytes: &[u8]) -> bool {
 /// Builds a scenario's domain and MOMDP, refusing before enumerating it a scenario whose
 /// model could exceed the memory limit (tandem-model's bound, an upper bound on the
 /// MOMDP's bytes; the refusal names the online planner and `--max-memory`).
-fn scenario_model(label: String, scenario: Scenario, limits: Limits) -> Result<Model> {
+fn scenario_model(
+    label: String,
+    scenario: Scenario,
+    limits: Limits,
+    enumerate: Enumerate,
+) -> Result<Model> {
     let same_name = scenario.name == label;
+    let generative = |refused: Option<BuildError>, scenario: Scenario| -> Result<Model> {
+        let stats = ScenarioStats::of(&scenario)
+            .with_context(|| format!("scenario {label} is not valid"))?;
+        let g = Generative::from_scenario(scenario)
+            .with_context(|| format!("scenario {label} is not valid"))?;
+        Ok(Model::Generative {
+            label: label.clone(),
+            planner: Arc::new(DomainPlanner::new(g)),
+            stats,
+            refused,
+        })
+    };
+    match enumerate {
+        Enumerate::Never => return generative(None, scenario),
+        Enumerate::IfItFits => {
+            if let Ok(stats) = ScenarioStats::of(&scenario)
+                && stats.momdp_bytes_bound > limits.max_bytes
+            {
+                let refused = BuildError::TooLarge {
+                    name: scenario.name.clone(),
+                    width: scenario.width,
+                    height: scenario.height,
+                    objects: scenario.objects.len(),
+                    bound: stats.momdp_bytes_bound,
+                    limit: limits.max_bytes,
+                };
+                return generative(Some(refused), scenario);
+            }
+        }
+        Enumerate::Always => {}
+    }
     let domain = DomainModel::new_within(scenario, limits.max_bytes).map_err(|e| {
         // The refusal names the scenario; a file's label says where it came from.
         let named = matches!(e, BuildError::TooLarge { .. }) && same_name;
@@ -288,15 +397,17 @@ pub struct LoadedPolicy {
     pub policy: SolvedPolicy,
 }
 
-/// Loads a policy file of at most `limit` bytes and checks it against the model: tandem's
-/// own policy file, or SARSOP's `.policy` XML (alpha vectors with an action and an observed
-/// value each), told apart by their first bytes.
-pub fn load_policy(path: &Path, model: &Model, limit: u64) -> Result<LoadedPolicy> {
-    let bytes = read_bounded(path, limit)?;
+/// The policy in `bytes` (read from `path`, at most `limit` bytes), checked against the
+/// model: tandem's own policy file, or SARSOP's `.policy` XML (alpha vectors with an action
+/// and an observed value each), told apart by their first bytes. On a scenario that was not
+/// enumerated only an online planner's file (`tandem solve SCENARIO --solver
+/// online|pomcp`) applies.
+fn policy_from_bytes(path: &Path, bytes: &[u8], model: &Model, limit: u64) -> Result<LoadedPolicy> {
     let cannot = || format!("cannot use the policy {}", path.display());
-    if looks_like_xml(&bytes) {
+    if looks_like_xml(bytes) {
+        let momdp = model.momdp().with_context(cannot)?;
         let options = ParseOptions { max_bytes: limit };
-        let vectors = read_sarsop_policy_bytes(&bytes, model.momdp(), &options)
+        let vectors = read_sarsop_policy_bytes(bytes, momdp, &options)
             .with_context(|| format!("{}: not a SARSOP policy for this model", path.display()))
             .with_context(cannot)?;
         return Ok(LoadedPolicy {
@@ -304,17 +415,62 @@ pub fn load_policy(path: &Path, model: &Model, limit: u64) -> Result<LoadedPolic
             policy: SolvedPolicy::AlphaVectors(AlphaVectorPolicy::new(vectors)),
         });
     }
-    let file = policy_file::decode(&bytes, model.momdp()).with_context(cannot)?;
+    if let Some(planner) = model.planner() {
+        let file = policy_file::decode_unchecked(bytes).with_context(cannot)?;
+        let solver = file.solver.clone();
+        let policy = file
+            .into_online_policy(Arc::clone(planner) as _)
+            .with_context(cannot)?;
+        return Ok(LoadedPolicy { solver, policy });
+    }
+    let momdp = model.momdp()?;
+    let file = policy_file::decode(bytes, momdp).with_context(cannot)?;
     let solver = file.solver.clone();
-    let policy = file.into_policy(model.momdp()).with_context(cannot)?;
+    let policy = file.into_policy(momdp).with_context(cannot)?;
     Ok(LoadedPolicy { solver, policy })
+}
+
+/// Loads the model `spec` for a policy file of at most `limits.max_bytes` bytes: without
+/// enumerating a scenario when the file holds an online planner made for the scenario's
+/// generative model (`tandem solve SCENARIO --solver online|pomcp`), enumerated otherwise;
+/// then the policy, checked against it.
+pub fn load_model_and_policy(
+    spec: Option<&str>,
+    limits: Limits,
+    path: &Path,
+) -> Result<(Model, LoadedPolicy)> {
+    let bytes = read_bounded(path, limits.max_bytes)?;
+    let cannot = || format!("cannot use the policy {}", path.display());
+    let peek = if looks_like_xml(&bytes) {
+        None
+    } else {
+        Some(policy_file::decode_unchecked(&bytes).with_context(cannot)?)
+    };
+    let model = match peek {
+        Some(peek) if peek.plans_online() => {
+            let generative = load_model_as(spec, limits, Enumerate::Never)?;
+            match generative.planner() {
+                // Made for the generative model: plan on it, enumerating nothing.
+                Some(p) if tandem_pomdp::OnlineModel::fingerprint(&**p) == peek.fingerprint => {
+                    generative
+                }
+                // An online policy made for the enumerated model.
+                Some(_) => load_model(spec, limits)?,
+                // A .pomdp file.
+                None => generative,
+            }
+        }
+        _ => load_model(spec, limits)?,
+    };
+    let policy = policy_from_bytes(path, &bytes, &model, limits.max_bytes)?;
+    Ok((model, policy))
 }
 
 /// Loads a tandem policy file of at most `limit` bytes for the model (the file itself, not
 /// yet a policy), for commands that convert it.
 pub fn load_policy_file(path: &Path, model: &Model, limit: u64) -> Result<PolicyFile> {
     let bytes = read_bounded(path, limit)?;
-    policy_file::decode(&bytes, model.momdp())
+    policy_file::decode(&bytes, model.momdp()?)
         .with_context(|| format!("cannot use the policy {}", path.display()))
 }
 

@@ -1,14 +1,16 @@
 //! The simulation loop of tandem, written once: a robot policy acts in a [`World`] (the
-//! arranging-objects mission with a simulated human, or any model sampled through its
-//! generative step), its belief is updated only from what it sees, and each episode's
-//! events and returns are recorded. Batches run in parallel with rayon and give the same
-//! numbers on 1 thread or 16: episode i draws from its own `rand_chacha` streams, derived
-//! from (batch seed, i), and results are gathered in episode order.
+//! arranging-objects mission with a simulated human, with the belief tracked in the
+//! enumerated model or, for scenarios never enumerated, through the generative model
+//! (`GenerativeWorld`); or any model sampled through its generative step), its belief is
+//! updated only from what it sees, and each episode's events and returns are recorded.
+//! Batches run in parallel with rayon and give the same numbers on 1 thread or 16: episode
+//! i draws from its own `rand_chacha` streams, derived from (batch seed, i), and results
+//! are gathered in episode order.
 //!
 //! With several human types in the robot's model, a world that knows its human's type
-//! ([`DomainWorld::of_kind`]) reports the `type_posterior` metric: the robot's belief in
-//! the true type after the episode's last step (the mass of the hidden values of that
-//! type). It is left out with one type, where it would be 1 by construction. Traces carry
+//! ([`DomainWorld::of_kind`], and `GenerativeWorld::of_kind` without enumeration) reports
+//! the `type_posterior` metric: the robot's belief in the true type after the episode's
+//! last step (the mass of the hidden values of that type). It is left out with one type, where it would be 1 by construction. Traces carry
 //! the belief's marginals over types and intentions, and [`episode_record`] turns a trace
 //! into the line `tandem fit` reads.
 
@@ -25,6 +27,8 @@ use tandem_model::{Event, Events};
 use tandem_pomdp::{BeliefError, Policy};
 
 pub use stats::{Stat, Summary, Z95, Z99, mean_interval};
+#[cfg(target_pointer_width = "64")]
+pub use world::GenerativeWorld;
 pub use world::{
     DomainView, DomainWorld, Marginals, ModelWorld, Outcome, Start, World, event_names,
 };
@@ -104,7 +108,8 @@ pub struct TraceStep {
     pub t: u32,
     /// The true state before the step (domain worlds).
     pub state: Option<DomainView>,
-    /// The MOMDP index of the observed part before the step.
+    /// The observed part before the step, as the world numbers it (the MOMDP's index; in a
+    /// generative world, the packed x).
     pub observed: usize,
     /// The robot's belief before the step: (hidden value, probability).
     pub belief: Vec<(String, f64)>,
@@ -184,7 +189,7 @@ pub fn run_episode_until<W: World + ?Sized>(
 ) -> Result<Option<(EpisodeMetrics, Option<Trace>)>, SimError> {
     let (mut world_rng, mut robot_rng) = episode_rngs(seed, index);
     let start = world.reset(&mut world_rng)?;
-    let gamma = world.model().discount();
+    let gamma = world.discount();
     let mut belief = start.belief;
     let mut buffer: Vec<f64> = Vec::with_capacity(belief.probs().len());
     let mut metrics = EpisodeMetrics::default();
@@ -227,10 +232,7 @@ pub fn run_episode_until<W: World + ?Sized>(
             });
         }
         let mut probs = std::mem::take(&mut buffer);
-        match world
-            .model()
-            .update_into(&belief, action, out.observed, out.observation, &mut probs)
-        {
+        match world.update(&belief, action, &out, &mut probs) {
             Ok(_) => {
                 let old = std::mem::replace(
                     &mut belief,

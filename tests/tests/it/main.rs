@@ -5,6 +5,7 @@ mod domain_point_based;
 mod domain_solvers;
 mod figures;
 mod fuzz_seeds;
+mod online_domain;
 mod pomcp_tiger;
 mod shared_files;
 mod solvers_shared;

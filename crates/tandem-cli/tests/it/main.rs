@@ -6,6 +6,7 @@ mod common;
 mod formats;
 mod interrupt;
 mod numeric_flags;
+mod online;
 mod output;
 mod solvers;
 mod types;
