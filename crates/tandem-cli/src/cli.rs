@@ -7,7 +7,7 @@ use std::str::FromStr;
 use clap::builder::PossibleValuesParser;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use tandem_humans::HumanKind;
-use tandem_solvers::SolverKind;
+use tandem_solvers::{SolverKind, UpperBound};
 
 use crate::load::parse_bytes;
 use crate::progress::ProgressMode;
@@ -206,6 +206,10 @@ pub struct SolverArgs {
     /// `%` (as in 1e-3 or 1%) [default: 1e-3].
     #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub target_gap: Option<TargetGap>,
+    /// sarsop: the upper bound between its belief points, sawtooth or lp (linear
+    /// programming where a belief has at most 16 non-zero entries) [default: sawtooth].
+    #[arg(long, value_name = "KIND")]
+    pub upper: Option<UpperBound>,
     /// pomcp: simulations per decision [default: 1000].
     #[arg(long, value_name = "N")]
     pub simulations: Option<u32>,
@@ -231,6 +235,7 @@ impl SolverArgs {
             seed: None,
             points: None,
             target_gap: None,
+            upper: None,
             simulations: None,
             particles: None,
             depth: None,

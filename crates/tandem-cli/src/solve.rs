@@ -112,6 +112,12 @@ pub fn spec_from_flags(args: &SolverArgs, flags: &RunFlags) -> Result<SolverSpec
             _ => return Err(not_for("--points", "pbvi and perseus", name)),
         }
     }
+    if let Some(upper) = args.upper {
+        match &mut spec.solver {
+            SolverKind::Sarsop(c) => c.upper = upper,
+            _ => return Err(not_for("--upper", "sarsop", name)),
+        }
+    }
     let pomcp_flags = [
         ("--simulations", args.simulations.is_some()),
         ("--particles", args.particles.is_some()),

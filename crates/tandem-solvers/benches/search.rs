@@ -1,155 +1,273 @@
-//! The heuristic search against SARSOP's own figures on this machine
-//! (`../shared/pomdp/README.md`), and the starting bounds it computes first.
+//! The heuristic search at the scale of the shared benchmark files and of the domain: the
+//! time to a gap of 10%, 5%, 2% and 1% of the lower bound, the time to start trials, and
+//! Hallway's gap.
 //!
 //! Run with `cargo bench -p tandem-solvers --bench search` (the shared files must be beside
 //! the clone, or `TANDEM_SHARED_POMDP` must point at them; cases whose file is absent are
-//! skipped with a note). Groups:
+//! skipped with a note); a filter such as `-- gap/grid-10` runs one case. Groups:
 //!
-//! - `gap`: the time until the gap at b0 is at most 10%, 5% and 1% of the lower bound, on
-//!   Tiger, 4x3, RockSample[4,4], RockSample[5,5] and the domain's `paper` (Hallway reaches
-//!   none of them: see the next group);
-//! - `sarsop-bar`: the time until the bounds SARSOP holds at its 60 s limit are reached
-//!   (Hallway: lower ≥ 0.9942 and upper ≤ 1.2064; RockSample[5,5]: lower ≥ 19.2369 and upper
-//!   ≤ 20.3664; RockSample[4,4]: closed, a gap below 1e-3). Our bar is half SARSOP's time:
-//!   30 s, 30 s and 0.3 s;
-//! - `start`: FIB and the blind bound on `paper`, the search's set-up.
+//! - `gap`: the wall time until the gap at b0 is at most 10%, 5%, 2% and 1% of the lower
+//!   bound, set-up included, on every shared file with a discount below 1, on `paper` (also
+//!   with its model build counted, as `tandem solve paper` spends it), `grid-8` and
+//!   `grid-10`. A fraction not reached within the 60 s limit counts as 60 s;
+//! - `start`: the time until the first trial may begin (the starting bounds) on `grid-10`;
+//! - `hallway`: the time until Hallway's gap at b0 is at most 0.10, and (printed) the gap
+//!   after 60 s.
 //!
-//! Every run stops at its target or after 60 s; the time of each sample is the run's wall
-//! time, set-up included.
+//! Each sample is one run of the search (to a gap of 1%, or for Hallway the whole 60 s),
+//! whose observer notes when each fraction was first reached: the search is deterministic,
+//! so a run stopped at 10% would have followed the same trials up to there. The runs are
+//! shared by the fractions of one model, so that a model costs eleven runs (one to warm up,
+//! ten samples), not eleven per fraction.
 
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use tandem_model::{DomainModel, Scenario};
 use tandem_pomdp::{Momdp, parse_pomdp};
-use tandem_solvers::{Budget, Problem, SolverSpec, Sweep, Target, solve};
+use tandem_solvers::{Budget, Convergence, SarsopStyleSearch, SearchConfig, Target, run};
 
+/// Every run stops after this long.
 const LIMIT: Duration = Duration::from_secs(60);
 
-fn shared(file: &str) -> Option<Momdp> {
-    let path: PathBuf = tandem_testkit::shared_pomdp(file)?;
-    let text = std::fs::read_to_string(path).expect("a readable shared file");
-    Some(parse_pomdp(&text).expect("a valid shared file"))
+/// The fractions of the lower bound whose times are measured.
+const FRACTIONS: [f64; 4] = [0.10, 0.05, 0.02, 0.01];
+
+/// Hallway's absolute gap target.
+const HALLWAY_GAP: f64 = 0.10;
+
+/// What one run measured.
+#[derive(Clone, Copy, Debug)]
+struct Measured {
+    /// Until the search could start its first trial.
+    setup: Duration,
+    /// When each of [`FRACTIONS`] was first reached.
+    fractions: [Option<Duration>; 4],
+    /// When the absolute gap was first at most [`HALLWAY_GAP`].
+    absolute: Option<Duration>,
+    /// The bounds at b0 at the end.
+    bounds: (f64, f64),
+    trials: u64,
+    /// The whole run.
+    elapsed: Duration,
 }
 
-fn models() -> Vec<(&'static str, Arc<Momdp>)> {
-    let mut out: Vec<(&'static str, Arc<Momdp>)> = [
-        ("tiger", "tiger.95.POMDP"),
-        ("4x3", "4x3.95.POMDP"),
-        ("rocksample-4-4", "RockSample_4_4.pomdp"),
-        ("rocksample-5-5", "RockSample_5_5.pomdp"),
-    ]
-    .into_iter()
-    .filter_map(|(name, file)| shared(file).map(|m| (name, Arc::new(m))))
-    .collect();
-    let paper = DomainModel::new(Scenario::embedded("paper").expect("embedded"))
+/// How a case gets its model: parsed once, or built in every run (its time counted).
+#[derive(Clone)]
+enum Source {
+    Ready(Arc<Momdp>),
+    Build(&'static str),
+}
+
+fn shared(file: &str) -> Option<Arc<Momdp>> {
+    let path: PathBuf = tandem_testkit::shared_pomdp(file)?;
+    let text = std::fs::read_to_string(path).expect("a readable shared file");
+    Some(Arc::new(parse_pomdp(&text).expect("a valid shared file")))
+}
+
+fn domain(name: &str) -> Momdp {
+    DomainModel::new(Scenario::embedded(name).expect("embedded"))
         .expect("a valid scenario")
-        .momdp();
-    out.push(("paper", Arc::new(paper)));
+        .momdp()
+}
+
+/// One run of the search: to a relative gap of 1%, or (`whole`) for the whole limit.
+fn measure(source: &Source, config: &SearchConfig, whole: bool) -> Measured {
+    let started = Instant::now();
+    let built;
+    let model: &Momdp = match source {
+        Source::Ready(m) => m,
+        Source::Build(name) => {
+            built = domain(name);
+            &built
+        }
+    };
+    let budget = Budget::unlimited().with_deadline(started + LIMIT);
+    let search = SarsopStyleSearch::new(model, config.clone(), &budget).expect("discounted");
+    let setup = started.elapsed();
+    let convergence = Convergence {
+        target: if whole {
+            Target::Gap(0.0)
+        } else {
+            Target::RelativeGap(FRACTIONS[3])
+        },
+        max_iterations: None,
+    };
+    let mut fractions = [None; 4];
+    let mut absolute = None;
+    let solved = run(search, &convergence, &budget, started, |p| {
+        let (Some(lo), Some(up)) = (p.lower_b0, p.upper_b0) else {
+            return;
+        };
+        for (at, f) in fractions.iter_mut().zip(FRACTIONS) {
+            if at.is_none() && up - lo <= f * lo.abs() {
+                *at = Some(started.elapsed());
+            }
+        }
+        if absolute.is_none() && up - lo <= HALLWAY_GAP {
+            absolute = Some(started.elapsed());
+        }
+    });
+    let r = &solved.report;
+    Measured {
+        setup,
+        fractions,
+        absolute,
+        bounds: (
+            r.lower_b0.unwrap_or(f64::NAN),
+            r.upper_b0.unwrap_or(f64::NAN),
+        ),
+        trials: r.iterations,
+        elapsed: started.elapsed(),
+    }
+}
+
+/// The runs of each case, made as the samples ask for them and shared by every measure of
+/// the case.
+#[derive(Default)]
+struct Runs {
+    made: RefCell<HashMap<String, Vec<Measured>>>,
+}
+
+impl Runs {
+    /// A new run of `case`, kept for the measures that follow.
+    fn fresh(&self, case: &str, make: impl Fn() -> Measured) -> Measured {
+        let m = make();
+        let mut made = self.made.borrow_mut();
+        let runs = made.entry(case.to_string()).or_default();
+        // Said for the first run and for long ones, whose end bounds are worth reading.
+        if runs.is_empty() || m.elapsed > Duration::from_secs(1) {
+            eprintln!(
+                "{case} run {}: set-up {:.3} s, {:.3} s in all, {} trials, bounds [{:.6}, {:.6}], \
+                 gap {:.6}",
+                runs.len(),
+                m.setup.as_secs_f64(),
+                m.elapsed.as_secs_f64(),
+                m.trials,
+                m.bounds.0,
+                m.bounds.1,
+                m.bounds.1 - m.bounds.0
+            );
+        }
+        runs.push(m);
+        m
+    }
+
+    /// The `k`-th run of `case` (made now if there are not that many yet).
+    fn get(&self, case: &str, k: usize, make: impl Fn() -> Measured) -> Measured {
+        loop {
+            if let Some(m) = self.made.borrow().get(case).and_then(|runs| runs.get(k)) {
+                return *m;
+            }
+            self.fresh(case, &make);
+        }
+    }
+}
+
+/// The cases of the `gap` group: every shared file with a discount below 1, then the domain.
+fn cases() -> Vec<(String, Source)> {
+    let mut out: Vec<(String, Source)> = tandem_testkit::REFERENCES
+        .iter()
+        .filter(|r| r.discount < 1.0)
+        .filter_map(|r| shared(r.file).map(|m| (r.file.to_string(), Source::Ready(m))))
+        .collect();
+    out.push(("paper".into(), Source::Ready(Arc::new(domain("paper")))));
+    out.push(("paper+build".into(), Source::Build("paper")));
+    for name in ["grid-8", "grid-10"] {
+        out.push((name.into(), Source::Ready(Arc::new(domain(name)))));
+    }
     out
 }
 
-/// The wall time of one search run until `done(lower, upper)` holds (or the 60 s limit).
-fn time_until(model: &Arc<Momdp>, target: Target, done: impl Fn(f64, f64) -> bool) -> Duration {
-    let flag = Arc::new(AtomicBool::new(false));
-    let budget = Budget::unlimited()
-        .with_time_limit(LIMIT)
-        .with_interrupt(Arc::clone(&flag));
-    let spec = "sarsop"
-        .parse::<SolverSpec>()
-        .expect("the search")
-        .with_target(target);
-    let problem = Problem::new(Arc::clone(model));
-    let started = Instant::now();
-    let solved = solve(&spec, &problem, &budget, |p| {
-        if let (Some(lo), Some(up)) = (p.lower_b0, p.upper_b0)
-            && done(lo, up)
-        {
-            flag.store(true, Ordering::Relaxed);
-        }
-    })
-    .expect("a discounted model");
-    let took = started.elapsed();
-    std::hint::black_box(solved.report.lower_b0);
-    took
+/// A benchmark whose samples are `pick` of the runs of `case`, one run a sample.
+///
+/// Criterion sizes its samples from the wall time of its warm-up calls, so the first call
+/// makes a new run, and so does every call for a case whose runs take less than a second
+/// (they cost nothing to repeat, and a warm-up of replays would look instantaneous). The
+/// samples of a longer case read the runs in order, making those that do not exist yet.
+fn replay(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: String,
+    runs: &Runs,
+    case: &str,
+    make: &dyn Fn() -> Measured,
+    pick: impl Fn(&Measured) -> Duration,
+) {
+    let mut long: Option<bool> = None;
+    let mut next = 0;
+    group.bench_function(id, |b| {
+        b.iter_custom(|iters| {
+            if long != Some(true) {
+                return (0..iters)
+                    .map(|_| {
+                        let m = runs.fresh(case, make);
+                        long.get_or_insert(m.elapsed >= Duration::from_secs(1));
+                        pick(&m)
+                    })
+                    .sum();
+            }
+            (0..iters)
+                .map(|_| {
+                    next += 1;
+                    pick(&runs.get(case, next - 1, make))
+                })
+                .sum()
+        })
+    });
+}
+
+fn configure(group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
+    group
+        .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(1));
 }
 
 fn gap(c: &mut Criterion) {
+    let runs = Runs::default();
     let mut group = c.benchmark_group("gap");
-    group.sample_size(10);
-    for (name, model) in models() {
-        for fraction in [0.10, 0.05, 0.01] {
-            group.bench_function(format!("{name}/{:.0}%", fraction * 100.0), |b| {
-                b.iter_custom(|iters| {
-                    (0..iters)
-                        .map(|_| time_until(&model, Target::RelativeGap(fraction), |_, _| false))
-                        .sum()
-                })
-            });
+    configure(&mut group);
+    let config = SearchConfig::default();
+    for (name, source) in cases() {
+        let whole = name == "Hallway.pomdp";
+        let make = || measure(&source, &config, whole);
+        for (i, f) in FRACTIONS.iter().enumerate() {
+            replay(
+                &mut group,
+                format!("{name}/{:.0}%", f * 100.0),
+                &runs,
+                &name,
+                &make,
+                |m| m.fractions[i].unwrap_or(LIMIT),
+            );
+        }
+        if name == "grid-10" {
+            replay(
+                &mut group,
+                "grid-10/start".into(),
+                &runs,
+                &name,
+                &make,
+                |m| m.setup,
+            );
+        }
+        if whole {
+            replay(
+                &mut group,
+                format!("{name}/gap-{HALLWAY_GAP}"),
+                &runs,
+                &name,
+                &make,
+                |m| m.absolute.unwrap_or(LIMIT),
+            );
         }
     }
     group.finish();
 }
 
-fn sarsop_bar(c: &mut Criterion) {
-    let mut group = c.benchmark_group("sarsop-bar");
-    group.sample_size(10);
-    let cases: [(&str, &str, f64, f64); 3] = [
-        ("hallway", "Hallway.pomdp", 0.9942, 1.2064),
-        ("rocksample-5-5", "RockSample_5_5.pomdp", 19.2369, 20.3664),
-        ("rocksample-4-4", "RockSample_4_4.pomdp", f64::NAN, f64::NAN),
-    ];
-    for (name, file, lower, upper) in cases {
-        let Some(model) = shared(file).map(Arc::new) else {
-            continue;
-        };
-        group.bench_function(name, |b| {
-            b.iter_custom(|iters| {
-                (0..iters)
-                    .map(|_| {
-                        if lower.is_nan() {
-                            time_until(&model, Target::Gap(1e-3), |_, _| false)
-                        } else {
-                            time_until(&model, Target::Gap(0.0), |lo, up| {
-                                lo >= lower && up <= upper
-                            })
-                        }
-                    })
-                    .sum()
-            })
-        });
-    }
-    group.finish();
-}
-
-fn start(c: &mut Criterion) {
-    let mut group = c.benchmark_group("start");
-    group.sample_size(10);
-    let paper = Problem::new(
-        DomainModel::new(Scenario::embedded("paper").expect("embedded"))
-            .expect("a valid scenario")
-            .momdp(),
-    );
-    for sweep in [Sweep::GaussSeidel, Sweep::Jacobi] {
-        for name in ["fib", "blind"] {
-            let mut spec: SolverSpec = name.parse().expect("a bound");
-            *spec.solver.sweep_mut().expect("a sweeping bound") = sweep;
-            let spec = spec.with_target(Target::Residual(1e-9));
-            group.bench_function(format!("paper/{name}/{sweep:?}"), |b| {
-                b.iter(|| {
-                    solve(&spec, &paper, &Budget::unlimited(), |_| {})
-                        .expect("discounted")
-                        .report
-                        .value_b0
-                })
-            });
-        }
-    }
-    group.finish();
-}
-
-criterion_group!(benches, gap, sarsop_bar, start);
+criterion_group!(benches, gap);
 criterion_main!(benches);

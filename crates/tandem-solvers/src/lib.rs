@@ -64,6 +64,7 @@ mod search;
 pub use bounds::blind::BlindBound;
 pub use bounds::fib::FastInformedBound;
 pub use bounds::sawtooth::Sawtooth;
+pub use bounds::start::StartSweeps;
 pub use catalog::{
     PomcpSettings, Problem, Solved, SolvedPolicy, SolverKind, SolverSpec, UnknownSolver, solve,
 };
@@ -86,4 +87,4 @@ pub use mdp::value_iteration::{MdpPolicy, ValueIteration};
 pub use online::pomcp::{POMCP_MAX_DEPTH, POMCP_MAX_PARTICLES, Plan, PomcpConfig, PomcpPolicy};
 pub use point_based::pbvi::{Expansion, Pbvi, PbviConfig};
 pub use point_based::perseus::{Perseus, PerseusConfig};
-pub use search::{SarsopStyleSearch, SearchConfig, SearchStats};
+pub use search::{SarsopStyleSearch, SearchConfig, SearchStats, UnknownUpperBound, UpperBound};

@@ -37,7 +37,7 @@ fn every_new_solver_solves_tiger_and_reports_its_bounds() {
     // starting values: (solver, extra flags, termination, lower bound's window, upper
     // bound's window).
     type Window = Option<(f64, f64)>;
-    let cases: [(&str, &[&str], &str, Window, Window); 7] = [
+    let cases: [(&str, &[&str], &str, Window, Window); 8] = [
         ("fib", &[], "converged", None, Some((87.1794, 87.1796))),
         (
             "blind",
@@ -63,6 +63,13 @@ fn every_new_solver_solves_tiger_and_reports_its_bounds() {
         (
             "sarsop",
             &["--target-gap", "1e-3"],
+            "converged",
+            Some((19.3701, 19.3721)),
+            Some((19.3711, 19.3731)),
+        ),
+        (
+            "sarsop",
+            &["--target-gap", "1e-3", "--upper", "lp"],
             "converged",
             Some((19.3701, 19.3721)),
             Some((19.3711, 19.3731)),
@@ -196,6 +203,10 @@ fn solver_flags_are_refused_where_they_do_not_apply() {
         (
             vec!["--solver", "pbvi", "--target-gap", "1e-3"],
             "--target-gap applies to sarsop only, not to pbvi",
+        ),
+        (
+            vec!["--solver", "qmdp", "--upper", "lp"],
+            "--upper applies to sarsop only, not to qmdp",
         ),
         (
             vec!["--solver", "sarsop", "--simulations", "10"],

@@ -210,16 +210,21 @@ impl VectorSet {
     }
 }
 
-/// The lower bound: blind vectors everywhere, and sets of their own where vectors were added.
+/// The lower bound: the starting vectors everywhere (the blind ones, and where given an
+/// observed-part policy's), and sets of their own where vectors were added.
 #[derive(Clone, Debug)]
 pub(crate) struct AlphaSet {
-    n_a: usize,
+    /// The starting vectors of every x: one per action (the blind ones, numbered by their
+    /// action), then the observed-part policy's, if any (numbered `actions`).
+    seeds: usize,
     n_s: usize,
     discount: f64,
     observed_start: Vec<usize>,
-    /// The blind value of action a in state s at `a * states + s` (shared by copies).
+    /// Starting vector k's value in state s at `k * states + s` (shared by copies).
     blind: Arc<[f64]>,
-    /// For each x, the blind action with the best value at the uniform belief.
+    /// The observed-part policy's action at each x, when it is a starting vector.
+    policy: Option<Arc<[u32]>>,
+    /// For each x, the starting vector with the best value at the uniform belief.
     blind_default: Arc<[u32]>,
     slot: Vec<u32>,
     sets: Vec<VectorSet>,
@@ -234,46 +239,78 @@ impl AlphaSet {
 
     /// The blind bound from a table indexed `s * actions + a`.
     pub fn new(model: &Momdp, table: &[f64]) -> Self {
+        Self::starting_from(model, table, None)
+    }
+
+    /// The blind bound from a table indexed `s * actions + a`, and the vector of an
+    /// observed-part policy (`actions` per x, `values` per state) beside the blind ones.
+    pub fn with_policy(model: &Momdp, table: &[f64], actions: &[u32], values: &[f64]) -> Self {
+        Self::starting_from(model, table, Some((actions, values)))
+    }
+
+    fn starting_from(model: &Momdp, table: &[f64], policy: Option<(&[u32], &[f64])>) -> Self {
         let (n_s, n_a) = (model.num_states(), model.num_actions());
-        let mut blind = vec![0.0; n_s * n_a];
+        let seeds = n_a + usize::from(policy.is_some());
+        let mut blind = vec![0.0; n_s * seeds];
         for s in 0..n_s {
             for a in 0..n_a {
                 blind[a * n_s + s] = table[s * n_a + a];
             }
         }
+        if let Some((_, values)) = policy {
+            blind[n_a * n_s..].copy_from_slice(values);
+        }
         let blind_default: Vec<u32> = (0..model.num_observed())
             .map(|x| {
                 let r = model.states_of(x);
-                let sums: Vec<f64> = (0..n_a)
-                    .map(|a| blind[a * n_s + r.start..a * n_s + r.end].iter().sum())
+                let sums: Vec<f64> = (0..seeds)
+                    .map(|k| blind[k * n_s + r.start..k * n_s + r.end].iter().sum())
                     .collect();
                 tandem_pomdp::first_best(&sums).unwrap_or(0) as u32
             })
             .collect();
         AlphaSet {
-            n_a,
+            seeds,
             n_s,
             discount: model.discount(),
             observed_start: model.observed_starts().to_vec(),
             blind: blind.into(),
+            policy: policy.map(|(actions, _)| actions.into()),
             blind_default: blind_default.into(),
             slot: vec![NO_SET; model.num_observed()],
             sets: Vec::new(),
         }
     }
 
-    /// The same blind vectors and no set of any observed part's own.
+    /// The same starting vectors and no set of any observed part's own.
     pub fn blind_only(&self) -> AlphaSet {
         AlphaSet {
-            n_a: self.n_a,
+            seeds: self.seeds,
             n_s: self.n_s,
             discount: self.discount,
             observed_start: self.observed_start.clone(),
             blind: Arc::clone(&self.blind),
+            policy: self.policy.clone(),
             blind_default: Arc::clone(&self.blind_default),
             slot: vec![NO_SET; self.slot.len()],
             sets: Vec::new(),
         }
+    }
+
+    /// The action of starting vector `k` at x.
+    #[inline]
+    fn seed_action(&self, x: usize, k: usize) -> usize {
+        match &self.policy {
+            Some(actions) if k + 1 == self.seeds => actions[x] as usize,
+            _ => k,
+        }
+    }
+
+    /// Starting vector `k` of x.
+    #[inline]
+    fn seed(&self, x: usize, k: usize) -> &[f64] {
+        let r = self.observed_start[x]..self.observed_start[x + 1];
+        &self.blind[k * self.n_s + r.start..k * self.n_s + r.end]
     }
 
     #[inline]
@@ -291,7 +328,7 @@ impl AlphaSet {
 
     /// The number of vectors of x.
     pub fn count(&self, x: usize) -> usize {
-        self.set(x).map_or(self.n_a, VectorSet::count)
+        self.set(x).map_or(self.seeds, VectorSet::count)
     }
 
     /// The number of vectors over every observed part that has a set of its own.
@@ -302,7 +339,7 @@ impl AlphaSet {
     /// The serial number the next vector of x will get.
     #[inline]
     pub fn next_id(&self, x: usize) -> VectorId {
-        self.set(x).map_or(self.n_a as VectorId, |s| s.next_id)
+        self.set(x).map_or(self.seeds as VectorId, |s| s.next_id)
     }
 
     /// How many times vectors of x were removed.
@@ -314,7 +351,7 @@ impl AlphaSet {
     /// Whether vector `id` of x still exists.
     pub fn contains(&self, x: usize, id: VectorId) -> bool {
         match self.set(x) {
-            None => (id as usize) < self.n_a,
+            None => (id as usize) < self.seeds,
             Some(s) => s.position(id).is_some(),
         }
     }
@@ -323,11 +360,7 @@ impl AlphaSet {
     #[inline]
     pub fn vector(&self, x: usize, id: VectorId) -> (usize, &[f64]) {
         match self.set(x) {
-            None => {
-                let a = id as usize;
-                let r = self.observed_start[x]..self.observed_start[x + 1];
-                (a, &self.blind[a * self.n_s + r.start..a * self.n_s + r.end])
-            }
+            None => (self.seed_action(x, id as usize), self.seed(x, id as usize)),
             Some(s) => {
                 let k = s.position(id).expect("a vector id of this set");
                 (s.actions[k] as usize, s.vector(k))
@@ -357,11 +390,10 @@ impl AlphaSet {
         let mut best: Option<(VectorId, f64)> = None;
         match self.set(x) {
             None => {
-                let first = self.observed_start[x];
-                for a in from as usize..self.n_a {
-                    let v = sparse_dot(idx, p, &self.blind[a * self.n_s + first..]);
+                for k in from as usize..self.seeds {
+                    let v = sparse_dot(idx, p, self.seed(x, k));
                     if best.is_none_or(|(_, b)| v > b) {
-                        best = Some((a as VectorId, v));
+                        best = Some((k as VectorId, v));
                     }
                 }
             }
@@ -373,20 +405,22 @@ impl AlphaSet {
         best
     }
 
-    /// Makes a set of its own for x, holding the blind vectors (`with_blind`) or nothing.
+    /// Makes a set of its own for x, holding the starting vectors (`with_blind`) or nothing.
     fn materialise(&mut self, x: usize, with_blind: bool) -> &mut VectorSet {
         if self.slot[x] == NO_SET {
             let len = self.hidden_len(x);
             let mut set = VectorSet {
                 len,
-                next_id: self.n_a as VectorId,
+                next_id: self.seeds as VectorId,
                 ..VectorSet::default()
             };
             if with_blind {
-                let r = self.observed_start[x]..self.observed_start[x + 1];
-                for a in 0..self.n_a {
-                    let v = &self.blind[a * self.n_s + r.start..a * self.n_s + r.end];
-                    set.push(a as VectorId, a as u32, v);
+                for k in 0..self.seeds {
+                    set.push(
+                        k as VectorId,
+                        self.seed_action(x, k) as u32,
+                        self.seed(x, k),
+                    );
                 }
             }
             set.size_at_prune = set.count();
@@ -460,7 +494,7 @@ impl AlphaSet {
     /// Every vector of x, as (id, action, values).
     pub fn vectors(&self, x: usize) -> Vec<(VectorId, usize, &[f64])> {
         match self.set(x) {
-            None => (0..self.n_a as VectorId)
+            None => (0..self.seeds as VectorId)
                 .map(|id| {
                     let (a, v) = self.vector(x, id);
                     (id, a, v)

@@ -11,7 +11,7 @@ use crate::error::{SolverError, check_discounted};
 
 /// The blind backup of entry (s, a): action a now and forever.
 #[inline]
-fn blind_backup(model: &Momdp, v: &[f64], s: usize, a: usize) -> f64 {
+pub(crate) fn blind_backup(model: &Momdp, v: &[f64], s: usize, a: usize) -> f64 {
     let n_a = model.num_actions();
     let (next, probs) = model.successors(s, a);
     let mut acc = 0.0;

@@ -14,7 +14,13 @@ use crate::error::{SolverError, check_discounted};
 
 /// The FIB backup of entry (s, a) from table `q` (indexed `s * actions + a`).
 #[inline]
-fn fib_backup(d: &Dynamics<'_>, q: &[f64], s: usize, a: usize, acc: &mut Vec<f64>) -> f64 {
+pub(crate) fn fib_backup(
+    d: &Dynamics<'_>,
+    q: &[f64],
+    s: usize,
+    a: usize,
+    acc: &mut Vec<f64>,
+) -> f64 {
     let n_a = d.num_actions();
     if acc.len() != n_a {
         acc.resize(n_a, 0.0);

@@ -24,6 +24,7 @@ pub(crate) mod alpha_set;
 pub(crate) mod blind;
 pub(crate) mod fib;
 pub(crate) mod sawtooth;
+pub(crate) mod start;
 
 use tandem_pomdp::{AlphaVectors, Momdp};
 

@@ -20,7 +20,12 @@
 
 use tandem_pomdp::{Belief, Momdp};
 
+use crate::core::simplex::PackingLp;
 use crate::core::sparse::sparse_of;
+
+/// The interpolation by linear programming is used at beliefs with at most this many
+/// non-zero entries (its program has a row per entry); the sawtooth elsewhere.
+pub(crate) const LP_MAX_SUPPORT: usize = 16;
 
 const NO_SET: u32 = u32::MAX;
 
@@ -332,6 +337,107 @@ impl Sawtooth {
         best
     }
 
+    /// The points of x that can lower the bound at the sparse belief (`idx`, `p`), those whose
+    /// support lies within b's and whose value is below the corners' there, numbered at
+    /// least `from`: calls `each(position)` for each. `dense` holds b.
+    fn within(set: &PointSet, idx: &[u32], dense: &[f64], from: u32, mut each: impl FnMut(usize)) {
+        let first = set.ids.partition_point(|&id| id < from);
+        // A point's support lies within b's only if its most likely value does, so the
+        // buckets of b's support hold every candidate, each once.
+        for &y in idx {
+            let bucket = &set.buckets[y as usize];
+            let begin = if first == 0 {
+                0
+            } else {
+                bucket.partition_point(|&k| (k as usize) < first)
+            };
+            for &k in &bucket[begin..] {
+                let k = k as usize;
+                if set.offset[k] < 0.0 {
+                    let r = set.start[k]..set.start[k + 1];
+                    if set.idx[r].iter().all(|&i| dense[i as usize] > 0.0) {
+                        each(k);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Whether a point of x numbered at least `from` can lower the bound at the sparse belief
+    /// (`idx`, `p`). `dense` as for [`Sawtooth::value_from`].
+    pub(crate) fn any_within_from(
+        &self,
+        x: usize,
+        idx: &[u32],
+        p: &[f64],
+        from: u32,
+        dense: &mut [f64],
+    ) -> bool {
+        let set = match self.slot[x] {
+            NO_SET => return false,
+            k => &self.sets[k as usize],
+        };
+        if set.ids.last().is_none_or(|&last| last < from) {
+            return false;
+        }
+        for (&i, &q) in idx.iter().zip(p) {
+            dense[i as usize] = q;
+        }
+        let mut any = false;
+        Self::within(set, idx, dense, from, |_| any = true);
+        for &i in idx {
+            dense[i as usize] = 0.0;
+        }
+        any
+    }
+
+    /// The bound at the sparse belief (`idx`, `p`) of x by linear programming (Poupart, Kim
+    /// & Kim 2011): the lowest value at b of a convex combination of x's points and corners
+    /// that averages to b,
+    /// `c·b + min Σ_i λ_i (v_i - c·b_i) subject to Σ_i λ_i b_i ≤ b, λ ≥ 0`,
+    /// the corners taking up the rest (the slack). Only points whose support lies within b's
+    /// can take part, so the program has a row per non-zero entry of b. It is never above the
+    /// sawtooth's bound (which takes one point at a time), and any feasible λ gives an upper
+    /// bound by convexity, so a solve that stops before its optimum is still one. `dense` as
+    /// for [`Sawtooth::value_from`]; `lp` is the program's scratch.
+    pub(crate) fn lp_value(
+        &self,
+        x: usize,
+        idx: &[u32],
+        p: &[f64],
+        dense: &mut [f64],
+        lp: &mut PackingLp,
+    ) -> f64 {
+        let base = self.corner_value(x, idx, p);
+        let set = match self.slot[x] {
+            NO_SET => return base,
+            k => &self.sets[k as usize],
+        };
+        for (&i, &q) in idx.iter().zip(p) {
+            dense[i as usize] = q;
+        }
+        lp.reset(p);
+        let mut single = 0.0f64;
+        Self::within(set, idx, dense, 0, |k| {
+            set.consider(k, dense, &mut single);
+            let r = set.start[k]..set.start[k + 1];
+            let rows = set.idx[r.clone()].iter().map(|i| {
+                idx.binary_search(i)
+                    .expect("the point's support lies within the belief's")
+            });
+            lp.variable(-set.offset[k], rows.zip(set.p[r].iter().copied()));
+        });
+        for &i in idx {
+            dense[i as usize] = 0.0;
+        }
+        let offset = if lp.variables() > 1 {
+            single.min(-lp.solve())
+        } else {
+            single
+        };
+        base + offset
+    }
+
     /// Stores the point (b, v) of x, or lowers the corner when b is certain of one state. The
     /// caller checked that v improves on the bound at b.
     pub(crate) fn insert(&mut self, x: usize, idx: &[u32], p: &[f64], value: f64) {
@@ -475,5 +581,46 @@ mod tests {
         assert_eq!(st.points(0), 1);
         assert!((st.value(&near) - 6.0).abs() < 1e-12);
         assert!((st.value(&mid) - 5.0).abs() < 1e-12);
+    }
+
+    fn three_states() -> Momdp {
+        let mut b = PomdpBuilder::new(Names::Count(3), Names::Count(1), Names::Count(1), 0.5);
+        for s in 0..3 {
+            b.transition(s, 0, s, 1.0);
+        }
+        b.initial(0, 1.0);
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn linear_programming_combines_points_that_the_sawtooth_takes_one_at_a_time() {
+        // Corners 10 each; points (1/2, 1/2, 0) and (0, 1/2, 1/2) at 6, each 4 below the
+        // corners. At b = (1/4, 1/2, 1/4), their average, the sawtooth takes half of one
+        // point (ratio min(0.25/0.5, 0.5/0.5)): 10 - 2 = 8. The program takes half of each:
+        // 10 - 2 - 2 = 6, the value convexity allows and no lower.
+        let model = three_states();
+        let mut st = Sawtooth::new(&model, vec![10.0; 3]);
+        assert!(st.add(&Belief::new(&model, 0, vec![0.5, 0.5, 0.0]).unwrap(), 6.0));
+        assert!(st.add(&Belief::new(&model, 0, vec![0.0, 0.5, 0.5]).unwrap(), 6.0));
+        let b = Belief::new(&model, 0, vec![0.25, 0.5, 0.25]).unwrap();
+        assert!((st.value(&b) - 8.0).abs() < 1e-12);
+        let (idx, p) = sparse_of(b.probs());
+        let (mut dense, mut lp) = (vec![0.0; 3], PackingLp::default());
+        assert!((st.lp_value(0, &idx, &p, &mut dense, &mut lp) - 6.0).abs() < 1e-12);
+        assert!(
+            dense.iter().all(|&v| v == 0.0),
+            "the scratch is left zeroed"
+        );
+        // A point whose support reaches beyond the belief's takes no part: at (1/2, 1/2, 0)
+        // only the first point does, and the bound is its value.
+        let edge = [0u32, 1];
+        let v = st.lp_value(0, &edge, &[0.5, 0.5], &mut dense, &mut lp);
+        assert!((v - 6.0).abs() < 1e-12, "{v}");
+        // At a corner only the corner counts.
+        assert_eq!(st.lp_value(0, &[2], &[1.0], &mut dense, &mut lp), 10.0);
+        // The points new since a serial number that can take part at a belief.
+        assert!(st.any_within_from(0, &idx, &p, 1, &mut dense));
+        assert!(!st.any_within_from(0, &edge, &[0.5, 0.5], 1, &mut dense));
+        assert!(!st.any_within_from(0, &idx, &p, 2, &mut dense));
     }
 }

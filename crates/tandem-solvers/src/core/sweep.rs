@@ -27,6 +27,30 @@ pub enum Sweep {
 /// residual is a maximum).
 const JACOBI_CHUNK: usize = 2048;
 
+/// The order in which one sweep of [`sweep_entries_in`] visits the entries: a [`Sweep`], or
+/// Gauss-Seidel in a given order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Pass<'a> {
+    /// In place, entries in increasing order ([`Sweep::GaussSeidel`]).
+    Forward,
+    /// In place, the entries of the states in this order: with `n` states listed and a
+    /// table of `n * k` entries, state s's entries `s * k..(s + 1) * k` in turn. A sweep in
+    /// an order where states come after those they lead to carries values back through the
+    /// whole table at once, where the other orders move them a few steps per sweep.
+    Ordered(&'a [u32]),
+    /// From the previous sweep's values only, in parallel over fixed chunks ([`Sweep::Jacobi`]).
+    Jacobi,
+}
+
+impl From<Sweep> for Pass<'_> {
+    fn from(sweep: Sweep) -> Self {
+        match sweep {
+            Sweep::GaussSeidel => Pass::Forward,
+            Sweep::Jacobi => Pass::Jacobi,
+        }
+    }
+}
+
 /// One sweep over the entries of `table`, entry i becoming `backup(values, i, scratch)`;
 /// returns the residual, the largest absolute change of an entry.
 ///
@@ -44,18 +68,53 @@ where
     S: Default,
     F: Fn(&[f64], usize, &mut S) -> f64 + Sync,
 {
-    match sweep {
-        Sweep::GaussSeidel => {
-            let mut scratch = S::default();
-            let mut residual = 0.0f64;
-            for i in 0..table.len() {
-                let new = backup(table, i, &mut scratch);
-                residual = residual.max((new - table[i]).abs());
-                table[i] = new;
-            }
-            residual
+    sweep_entries_in(table, next, sweep.into(), backup)
+}
+
+/// A Gauss-Seidel sweep in place, visiting the entries in `order`.
+#[inline]
+fn gauss_seidel<S, F>(table: &mut [f64], order: impl Iterator<Item = usize>, backup: &F) -> f64
+where
+    S: Default,
+    F: Fn(&[f64], usize, &mut S) -> f64,
+{
+    let mut scratch = S::default();
+    let mut residual = 0.0f64;
+    for i in order {
+        let new = backup(table, i, &mut scratch);
+        residual = residual.max((new - table[i]).abs());
+        table[i] = new;
+    }
+    residual
+}
+
+/// [`sweep_entries`] in any [`Pass`] order.
+pub(crate) fn sweep_entries_in<S, F>(
+    table: &mut Vec<f64>,
+    next: &mut Vec<f64>,
+    pass: Pass<'_>,
+    backup: F,
+) -> f64
+where
+    S: Default,
+    F: Fn(&[f64], usize, &mut S) -> f64 + Sync,
+{
+    let len = table.len();
+    match pass {
+        Pass::Forward => gauss_seidel(table, 0..len, &backup),
+        Pass::Ordered(order) => {
+            let width = if order.is_empty() {
+                0
+            } else {
+                len / order.len()
+            };
+            debug_assert_eq!(width * order.len(), len);
+            let entries = order
+                .iter()
+                .flat_map(|&s| s as usize * width..(s as usize + 1) * width);
+            gauss_seidel(table, entries, &backup)
         }
-        Sweep::Jacobi => {
+        Pass::Jacobi => {
             if next.len() != table.len() {
                 *next = vec![0.0; table.len()];
             }

@@ -22,10 +22,9 @@
 //! check between pivots), or would build a cross-sum larger than the memory limit, is
 //! abandoned and the previous sets are kept, so a run always ends on a complete iterate.
 //!
-//! The linear programs are solved by the small dense simplex method of [`simplex`], private to
-//! this tier: the programs have a few dozen variables, and it stops between pivots.
-
-mod simplex;
+//! The linear programs are solved by the small dense simplex method of
+//! [`crate::core::simplex`]: the programs have a few dozen variables, and it stops between
+//! pivots.
 
 use serde::{Deserialize, Serialize};
 use tandem_pomdp::{AlphaVectorPolicy, AlphaVectors, Momdp};
@@ -34,9 +33,9 @@ use crate::bounds::{lower_start, margin};
 use crate::core::branches::Dynamics;
 use crate::core::budget::{Budget, Stop};
 use crate::core::run::{Solution, Solver, Step};
+use crate::core::simplex::{LinearProgram, LpOutcome, Relation};
 use crate::core::sweep::Sweep;
 use crate::error::{SolverError, check_discounted};
-use simplex::{LinearProgram, LpOutcome, Relation};
 
 /// The most states a model may have for exact value iteration.
 pub const EXACT_MAX_STATES: usize = 64;

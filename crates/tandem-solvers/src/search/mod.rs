@@ -38,14 +38,65 @@ use tandem_pomdp::hash::{FastHasher, FastMap};
 use tandem_pomdp::{AlphaVectorPolicy, Momdp, first_best};
 
 use crate::bounds::alpha_set::{AlphaSet, VectorId};
-use crate::bounds::sawtooth::Sawtooth;
-use crate::bounds::{lower_start, start_sweep, upper_start};
+use crate::bounds::sawtooth::{LP_MAX_SUPPORT, Sawtooth};
+use crate::bounds::start::{StartSweeps, search_start};
 use crate::core::branches::{Branches, Dynamics};
 use crate::core::budget::{Budget, Stop};
 use crate::core::memory::{MemoryGauge, map_bytes, vec_bytes};
 use crate::core::run::{Solution, Solver, Step};
+use crate::core::simplex::PackingLp;
 use crate::core::sparse::{BeliefArena, sparse_dot, sparse_of};
 use crate::error::{SolverError, check_discounted};
+
+/// How the search interpolates its upper bound between the belief points it stores.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum UpperBound {
+    /// The sawtooth (Hauskrecht 2000): the best of the points taken one at a time, each
+    /// weighted by how much of it the belief holds.
+    #[default]
+    Sawtooth,
+    /// The exact interpolation by linear programming (Poupart, Kim & Kim 2011) where the
+    /// belief has at most 16 non-zero entries, the sawtooth elsewhere: the lowest value of a
+    /// convex combination of points and corners. Never looser than the sawtooth, dearer.
+    Lp,
+}
+
+impl UpperBound {
+    /// Every interpolation's name, as [`UpperBound::name`] gives it.
+    pub const NAMES: [&'static str; 2] = ["sawtooth", "lp"];
+
+    /// The interpolation's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            UpperBound::Sawtooth => "sawtooth",
+            UpperBound::Lp => "lp",
+        }
+    }
+}
+
+impl std::fmt::Display for UpperBound {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A name that is not one of [`UpperBound::NAMES`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown upper bound `{0}`; the upper bounds are sawtooth and lp")]
+pub struct UnknownUpperBound(pub String);
+
+impl std::str::FromStr for UpperBound {
+    type Err = UnknownUpperBound;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "sawtooth" => Ok(UpperBound::Sawtooth),
+            "lp" => Ok(UpperBound::Lp),
+            _ => Err(UnknownUpperBound(s.to_string())),
+        }
+    }
+}
 
 /// The SARSOP-style search's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,17 +110,26 @@ pub struct SearchConfig {
     pub prune_growth: f64,
     /// The deepest a trial goes.
     pub max_depth: u32,
+    /// On models of more than a million transitions, the starting tables stop once a sweep
+    /// changes no entry by more than this fraction of the value scale `max |R| / (1 - γ)`
+    /// (smaller models iterate them to 1e-12 of it); each stays a bound whatever it is.
+    pub start_precision: f64,
+    /// How the upper bound is interpolated between its points.
+    pub upper: UpperBound,
 }
 
 impl Default for SearchConfig {
     /// SARSOP's settings: ε half the gap at b0, κ = 0.5, pruning at 10% growth, trials at
-    /// most 1000 deep.
+    /// most 1000 deep; starting tables to 1e-6 of the value scale on large models; the
+    /// sawtooth upper bound.
     fn default() -> Self {
         SearchConfig {
             trial_fraction: 0.5,
             kappa: 0.5,
             prune_growth: 0.1,
             max_depth: 1000,
+            start_precision: 1e-6,
+            upper: UpperBound::Sawtooth,
         }
     }
 }
@@ -129,6 +189,8 @@ pub struct SearchStats {
     pub vectors: usize,
     /// Sawtooth points stored.
     pub points: usize,
+    /// The sweeps of the starting bounds.
+    pub start: StartSweeps,
 }
 
 /// The SARSOP-style heuristic search (in the manner of HSVI2 and SARSOP); see the module
@@ -150,6 +212,7 @@ pub struct SarsopStyleSearch<'m> {
     expanded_of: FastMap<u32, Vec<u32>>,
     branches: Branches,
     dense: Vec<f64>,
+    lp: PackingLp,
     path: Vec<u32>,
     q_lo: Vec<f64>,
     q_up: Vec<f64>,
@@ -187,6 +250,11 @@ impl<'m> SarsopStyleSearch<'m> {
                 config.prune_growth,
                 config.prune_growth >= 0.0,
             ),
+            (
+                "start precision",
+                config.start_precision,
+                config.start_precision > 0.0,
+            ),
         ] {
             if !(v.is_finite() && ok) {
                 return Err(SolverError::InvalidParameter {
@@ -195,10 +263,15 @@ impl<'m> SarsopStyleSearch<'m> {
                 });
             }
         }
-        let fib = upper_start(model, budget)?;
-        let blind = lower_start(model, start_sweep(model), budget)?;
-        let upper = Sawtooth::from_q(model, &fib);
-        let lower = AlphaSet::new(model, &blind);
+        let start = search_start(model, config.start_precision, budget);
+        let upper = Sawtooth::from_q(model, &start.fib);
+        let lower = match &start.policy {
+            Some(policy) => {
+                AlphaSet::with_policy(model, &start.blind, &policy.actions, &policy.values)
+            }
+            None => AlphaSet::new(model, &start.blind),
+        };
+        let fib = start.fib;
         let max_hidden = (0..model.num_observed())
             .map(|x| model.hidden_len(x))
             .max()
@@ -219,6 +292,7 @@ impl<'m> SarsopStyleSearch<'m> {
             expanded_of: FastMap::default(),
             branches: Branches::default(),
             dense: vec![0.0; max_hidden],
+            lp: PackingLp::default(),
             path: Vec::new(),
             q_lo: vec![0.0; n_a],
             q_up: vec![0.0; n_a],
@@ -228,7 +302,10 @@ impl<'m> SarsopStyleSearch<'m> {
             touched: Vec::new(),
             fresh: Vec::new(),
             stalled: 0,
-            stats: SearchStats::default(),
+            stats: SearchStats {
+                start: start.sweeps,
+                ..SearchStats::default()
+            },
             memory: MemoryGauge::default(),
         };
         for (w, b) in model.initial_beliefs() {
@@ -280,9 +357,12 @@ impl<'m> SarsopStyleSearch<'m> {
     fn node_for(&mut self, x: usize, idx: &[u32], p: &[f64]) -> u32 {
         let (n, new) = self.find_or_reserve(x, idx, p);
         if new {
-            let mut dense = std::mem::take(&mut self.dense);
-            self.nodes[n as usize] = self.initial_node(n, &mut dense);
-            self.dense = dense;
+            let (mut dense, mut lp) = (
+                std::mem::take(&mut self.dense),
+                std::mem::take(&mut self.lp),
+            );
+            self.nodes[n as usize] = self.initial_node(n, &mut dense, &mut lp);
+            (self.dense, self.lp) = (dense, lp);
         }
         n
     }
@@ -320,16 +400,40 @@ impl<'m> SarsopStyleSearch<'m> {
         (n, true)
     }
 
+    /// Whether the upper bound at a belief of `support` non-zero entries is interpolated by
+    /// linear programming.
+    #[inline]
+    fn by_lp(&self, support: usize) -> bool {
+        self.config.upper == UpperBound::Lp && support <= LP_MAX_SUPPORT
+    }
+
+    /// The interpolated upper bound at belief (x, idx, p) from the corners and every point.
+    fn interpolated(
+        &self,
+        x: usize,
+        idx: &[u32],
+        p: &[f64],
+        dense: &mut [f64],
+        lp: &mut PackingLp,
+    ) -> f64 {
+        if self.by_lp(idx.len()) {
+            self.upper.lp_value(x, idx, p, dense, lp)
+        } else {
+            self.upper.value_from(x, idx, p, 0, dense)
+        }
+    }
+
     /// Node n with its bounds computed from scratch (it reads the bounds only, so new nodes
-    /// can be computed in parallel). `dense` is zeroed scratch of the largest hidden length.
-    fn initial_node(&self, n: u32, dense: &mut [f64]) -> Node {
+    /// can be computed in parallel). `dense` is zeroed scratch of the largest hidden length,
+    /// `lp` the linear programs' scratch.
+    fn initial_node(&self, n: u32, dense: &mut [f64], lp: &mut PackingLp) -> Node {
         let (x, idx, p) = self.beliefs.get(n as usize);
         let lo = self
             .lower
             .best_from(x, idx, p, 0)
             .expect("every observed part has a vector");
         let fib = self.fib_value(x, idx, p);
-        let saw = self.upper.value_from(x, idx, p, 0, dense);
+        let saw = self.interpolated(x, idx, p, dense, lp);
         Node {
             x: x as u32,
             edges: NONE,
@@ -354,11 +458,14 @@ impl<'m> SarsopStyleSearch<'m> {
             })
             .sum();
         if work < PARALLEL_WORK {
-            let mut dense = std::mem::take(&mut self.dense);
+            let (mut dense, mut lp) = (
+                std::mem::take(&mut self.dense),
+                std::mem::take(&mut self.lp),
+            );
             for &n in fresh {
-                self.nodes[n as usize] = self.initial_node(n, &mut dense);
+                self.nodes[n as usize] = self.initial_node(n, &mut dense, &mut lp);
             }
-            self.dense = dense;
+            (self.dense, self.lp) = (dense, lp);
             return;
         }
         let len = self.dense.len();
@@ -367,9 +474,10 @@ impl<'m> SarsopStyleSearch<'m> {
             .par_chunks(PARALLEL_CHUNK)
             .flat_map_iter(|chunk| {
                 let mut dense = vec![0.0; len];
+                let mut lp = PackingLp::default();
                 chunk
                     .iter()
-                    .map(|&n| this.initial_node(n, &mut dense))
+                    .map(|&n| this.initial_node(n, &mut dense, &mut lp))
                     .collect::<Vec<_>>()
             })
             .collect();
@@ -417,7 +525,27 @@ impl<'m> SarsopStyleSearch<'m> {
             return;
         }
         let (_, idx, p) = self.beliefs.get(n as usize);
-        let v = if node.up_epoch != epoch && self.upper.corners_lowered_in(x, node.up_epoch, idx) {
+        let restart =
+            node.up_epoch != epoch && self.upper.corners_lowered_in(x, node.up_epoch, idx);
+        let v = if self.by_lp(idx.len()) {
+            // The program's optimum moves with any point that can take part in it, so it is
+            // solved again, over every point, when one has arrived (or a corner fell).
+            if restart
+                || self
+                    .upper
+                    .any_within_from(x, idx, p, node.up_checked, &mut self.dense)
+            {
+                self.fib_value(x, idx, p).min(self.upper.lp_value(
+                    x,
+                    idx,
+                    p,
+                    &mut self.dense,
+                    &mut self.lp,
+                ))
+            } else {
+                f64::INFINITY
+            }
+        } else if restart {
             self.fib_value(x, idx, p)
                 .min(self.upper.value_from(x, idx, p, 0, &mut self.dense))
         } else {

@@ -12,4 +12,6 @@ mod pomcp;
 mod properties;
 mod qmdp;
 mod search;
+mod start_bounds;
+mod upper_bounds;
 mod value_iteration;

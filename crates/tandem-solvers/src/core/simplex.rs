@@ -1,9 +1,11 @@
-//! A small dense simplex method for the linear programs of exact value iteration's pruning.
+//! A small dense simplex method for the linear programs of exact value iteration's pruning
+//! ([`LinearProgram`]) and of the search's upper bound ([`PackingLp`]).
 //!
-//! There is no linear-programming crate among the approved dependencies, and the programs of
-//! incremental pruning are tiny (a belief simplex of at most a few dozen dimensions and one
-//! row per vector), so a dense tableau is the right tool. The method is the textbook two-phase
-//! simplex:
+//! Both kinds of program are tiny (a belief simplex of at most a few dozen dimensions, one
+//! row per hidden value or per vector) and the search solves hundreds of thousands of them a
+//! second, so a dense tableau in buffers that are kept is the right tool: a general LP crate
+//! would spend more on setting each program up than this spends solving it, and its solves
+//! could not be told to stop. [`LinearProgram`] is the textbook two-phase simplex:
 //!
 //! - every row is first given a non-negative right-hand side (multiplying it by -1 turns `≤`
 //!   into `≥` and back);
@@ -349,6 +351,181 @@ impl Tableau {
     }
 }
 
+/// The most pivots of a packing program before it settles for its current vertex.
+fn packing_cap(m: usize, n: usize) -> usize {
+    4 * (m + n) + 64
+}
+
+/// After this many pivots a packing program switches from the largest reduced cost (fast) to
+/// Bland's rule (which cannot cycle).
+const PACKING_DANTZIG_PIVOTS: usize = 32;
+
+/// A packing program, `maximise w·λ subject to A λ ≤ b, λ ≥ 0` with `A`, `b` and `w`
+/// non-negative, in buffers kept from one program to the next.
+///
+/// Starting from the slack basis (λ = 0, feasible since `b ≥ 0`), the primal simplex keeps a
+/// feasible point at every pivot, so whatever ends the solve (the optimum, or the pivot cap
+/// [`packing_cap`]) [`PackingLp::solve`] returns the value of a feasible λ: an under-estimate
+/// of the optimum, never an over-estimate. Rounding is repaired the same way: λ is read off
+/// the basis, clipped at 0 and scaled down until it satisfies every row as computed from the
+/// original coefficients. Entering columns are chosen by the largest reduced cost, then after
+/// [`PACKING_DANTZIG_PIVOTS`] by Bland's rule; the leaving row by the smallest ratio, ties to
+/// the lowest row.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct PackingLp {
+    m: usize,
+    n: usize,
+    /// The original coefficients, column by column: column j at `j * m..(j + 1) * m`.
+    a: Vec<f64>,
+    w: Vec<f64>,
+    b: Vec<f64>,
+    /// The tableau, column by column: the n variables, then the m slacks, then the
+    /// right-hand side, each of m entries.
+    t: Vec<f64>,
+    /// The reduced cost of each of the n + m columns.
+    cost: Vec<f64>,
+    basis: Vec<usize>,
+    pivot_column: Vec<f64>,
+    lambda: Vec<f64>,
+}
+
+impl PackingLp {
+    /// Starts a program of `b.len()` rows with right-hand side `b` and no variable yet.
+    pub fn reset(&mut self, b: &[f64]) {
+        self.m = b.len();
+        self.n = 0;
+        self.a.clear();
+        self.w.clear();
+        self.b.clear();
+        self.b.extend_from_slice(b);
+    }
+
+    /// The number of variables so far.
+    pub fn variables(&self) -> usize {
+        self.n
+    }
+
+    /// Adds a variable of weight `w` whose column is zero but at the given (row, value)
+    /// entries.
+    pub fn variable(&mut self, w: f64, entries: impl IntoIterator<Item = (usize, f64)>) {
+        let start = self.a.len();
+        self.a.resize(start + self.m, 0.0);
+        for (r, v) in entries {
+            self.a[start + r] = v;
+        }
+        self.w.push(w);
+        self.n += 1;
+    }
+
+    /// The value `w·λ` of the best feasible λ found (see the type's documentation).
+    pub fn solve(&mut self) -> f64 {
+        let (m, n) = (self.m, self.n);
+        if n == 0 || m == 0 {
+            return 0.0;
+        }
+        let cols = n + m;
+        self.t.clear();
+        self.t.extend_from_slice(&self.a);
+        self.t.resize((cols + 1) * m, 0.0);
+        for i in 0..m {
+            self.t[(n + i) * m + i] = 1.0;
+        }
+        self.t[cols * m..].copy_from_slice(&self.b);
+        self.cost.clear();
+        self.cost.extend_from_slice(&self.w);
+        self.cost.resize(cols, 0.0);
+        self.basis.clear();
+        self.basis.extend(n..cols);
+        for pivots in 0..packing_cap(m, n) {
+            let entering = if pivots < PACKING_DANTZIG_PIVOTS {
+                let mut best: Option<(usize, f64)> = None;
+                for (j, &c) in self.cost.iter().enumerate() {
+                    if c > COST_TOLERANCE && best.is_none_or(|(_, b)| c > b) {
+                        best = Some((j, c));
+                    }
+                }
+                best.map(|(j, _)| j)
+            } else {
+                self.cost.iter().position(|&c| c > COST_TOLERANCE)
+            };
+            let Some(e) = entering else {
+                break;
+            };
+            let column = &self.t[e * m..(e + 1) * m];
+            let rhs = &self.t[cols * m..];
+            let mut leave: Option<(usize, f64)> = None;
+            for i in 0..m {
+                if column[i] > PIVOT_TOLERANCE {
+                    let ratio = rhs[i] / column[i];
+                    if leave.is_none_or(|(_, best)| ratio < best) {
+                        leave = Some((i, ratio));
+                    }
+                }
+            }
+            // Every column is non-negative at the start and b bounds λ, so the program is
+            // bounded; a column with no pivot left can only come from rounding.
+            let Some((r, _)) = leave else {
+                break;
+            };
+            self.pivot(r, e);
+        }
+        self.feasible_value()
+    }
+
+    /// Pivots on row `r` and column `e`.
+    fn pivot(&mut self, r: usize, e: usize) {
+        let m = self.m;
+        self.pivot_column.clear();
+        self.pivot_column
+            .extend_from_slice(&self.t[e * m..(e + 1) * m]);
+        let p = self.pivot_column[r];
+        for column in self.t.chunks_exact_mut(m) {
+            let f = column[r] / p;
+            if f != 0.0 {
+                for (v, &q) in column.iter_mut().zip(&self.pivot_column) {
+                    *v -= f * q;
+                }
+                column[r] = f;
+            }
+        }
+        // Keep the entering column exact: the unit vector of row r.
+        let column = &mut self.t[e * m..(e + 1) * m];
+        column.fill(0.0);
+        column[r] = 1.0;
+        let f = self.cost[e];
+        for (j, c) in self.cost.iter_mut().enumerate() {
+            *c -= f * self.t[j * m + r];
+        }
+        self.cost[e] = 0.0;
+        self.basis[r] = e;
+    }
+
+    /// `w·λ` for λ read off the basis, clipped at 0 and scaled down to satisfy every row.
+    fn feasible_value(&mut self) -> f64 {
+        let (m, n) = (self.m, self.n);
+        self.lambda.clear();
+        self.lambda.resize(n, 0.0);
+        let rhs = &self.t[(n + m) * m..];
+        for (i, &j) in self.basis.iter().enumerate() {
+            if j < n {
+                self.lambda[j] = rhs[i].max(0.0);
+            }
+        }
+        let mut scale = 1.0f64;
+        for i in 0..m {
+            let used: f64 = (0..n).map(|j| self.lambda[j] * self.a[j * m + i]).sum();
+            if used > self.b[i] {
+                scale = scale.max(used / self.b[i]);
+            }
+        }
+        self.lambda
+            .iter()
+            .zip(&self.w)
+            .map(|(l, w)| l / scale * w)
+            .sum()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -487,5 +664,80 @@ mod tests {
             matches!(outcome, LpOutcome::Optimal { value, .. } if close(value, 12.0)),
             "{outcome:?}"
         );
+    }
+
+    /// A packing program from dense columns.
+    fn packing(b: &[f64], columns: &[(f64, &[f64])]) -> PackingLp {
+        let mut lp = PackingLp::default();
+        lp.reset(b);
+        for (w, a) in columns {
+            lp.variable(*w, a.iter().copied().enumerate());
+        }
+        lp
+    }
+
+    #[test]
+    fn a_packing_program_combines_columns_where_one_alone_falls_short() {
+        // b = (1/4, 1/2, 1/4) is half of (1/2, 1/2, 0) plus half of (0, 1/2, 1/2): both
+        // columns at 1/2 give 1, where either alone reaches 1/2 (its first row binds).
+        let mut lp = packing(
+            &[0.25, 0.5, 0.25],
+            &[(1.0, &[0.5, 0.5, 0.0]), (1.0, &[0.0, 0.5, 0.5])],
+        );
+        assert!(close(lp.solve(), 1.0));
+        // The textbook program: max 3x + 2y, x + y ≤ 4, x + 3y ≤ 6, x ≤ 3; 11 at (3, 1).
+        let mut lp = packing(
+            &[4.0, 6.0, 3.0],
+            &[(3.0, &[1.0, 1.0, 1.0]), (2.0, &[1.0, 3.0, 0.0])],
+        );
+        assert!(close(lp.solve(), 11.0));
+        // No variable: 0; the buffers are reused from one program to the next.
+        lp.reset(&[1.0]);
+        assert_eq!(lp.solve(), 0.0);
+    }
+
+    #[test]
+    fn packing_programs_reach_the_general_simplex_optimum_and_never_exceed_it() {
+        use rand_chacha::ChaCha8Rng;
+        use rand_chacha::rand_core::{Rng, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let mut lp = PackingLp::default();
+        for case in 0..300 {
+            let m = 1 + case % 6;
+            let n = 1 + (case * 7) % 13;
+            let b: Vec<f64> = (0..m).map(|_| 0.05 + unit()).collect();
+            let columns: Vec<(f64, Vec<f64>)> = (0..n)
+                .map(|_| {
+                    let a = (0..m)
+                        .map(|_| if unit() < 0.4 { 0.0 } else { unit() })
+                        .collect();
+                    (unit(), a)
+                })
+                .collect();
+            lp.reset(&b);
+            let mut general = LinearProgram::maximize(columns.iter().map(|c| c.0).collect());
+            for (i, &bi) in b.iter().enumerate() {
+                general.constraint(
+                    columns.iter().map(|c| c.1[i]).collect(),
+                    Relation::LessEq,
+                    bi,
+                );
+            }
+            for (w, a) in &columns {
+                lp.variable(*w, a.iter().copied().enumerate());
+            }
+            let value = lp.solve();
+            // A column of zeros with a positive weight makes the program unbounded; the
+            // packing program then stops at its last vertex, still feasible.
+            match general.solve() {
+                LpOutcome::Optimal { value: best, .. } => {
+                    assert!(value <= best + 1e-9, "case {case}: {value} above {best}");
+                    assert!(value >= best - 1e-7, "case {case}: {value} below {best}");
+                }
+                LpOutcome::Unbounded => assert!(value.is_finite()),
+                other => panic!("case {case}: {other:?}"),
+            }
+        }
     }
 }

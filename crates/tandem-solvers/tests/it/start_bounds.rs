@@ -1,0 +1,184 @@
+//! The search's starting bounds: on a model with several observed parts the observed-part
+//! policy's vector lifts the lower bound where the blind ones cannot (worked out by hand), the
+//! tables are bounds after any number of sweeps (checked against exact value iteration on
+//! tiny models), and on a model above a million transitions the coarser precision still
+//! brackets the converged bounds.
+
+use crate::common;
+
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use common::{random_sparse, run_spec, spec, tight, to};
+use tandem_pomdp::{Momdp, Names, PomdpBuilder};
+use tandem_solvers::{
+    Budget, Problem, SarsopStyleSearch, SearchConfig, SolverKind, SolverSpec, solve,
+};
+
+/// x0 = {a, b}, where action 0 stays (reward 0) and action 1 moves to x1 = {c} (reward 0);
+/// in x1 action 0 earns 1 a step and action 1 nothing. Repeating either action earns 0 from
+/// x0; moving on, then earning, is worth γ / (1 - γ) = 9 at γ = 0.9.
+fn walk_then_earn() -> Momdp {
+    let mut b = PomdpBuilder::new(Names::Count(3), Names::Count(2), Names::Count(1), 0.9)
+        .observed_parts(Names::Count(2), vec![0, 2, 3]);
+    for s in 0..2 {
+        b.transition(s, 0, s, 1.0).transition(s, 1, 2, 1.0);
+    }
+    b.transition(2, 0, 2, 1.0).transition(2, 1, 2, 1.0);
+    b.reward(2, 0, 1.0);
+    b.initial(0, 0.5).initial(1, 0.5);
+    b.build().unwrap()
+}
+
+#[test]
+fn the_observed_part_policy_lifts_the_lower_bound_where_repeating_one_action_cannot() {
+    let model = walk_then_earn();
+    let blind = run_spec(&tight(spec("blind")), &model);
+    assert!(
+        blind.report.value_b0.abs() < 1e-9,
+        "{}",
+        blind.report.value_b0
+    );
+    let search =
+        SarsopStyleSearch::new(&model, SearchConfig::default(), &Budget::unlimited()).unwrap();
+    // The policy walks to x1 and earns there: 9 at b0, the optimum, which QMDP's upper bound
+    // also gives; the search starts with its gap closed.
+    let (lo, up) = search.bounds();
+    assert!(
+        (lo - 9.0).abs() < 1e-9 && (up - 9.0).abs() < 1e-9,
+        "[{lo}, {up}]"
+    );
+    let sweeps = search.stats().start;
+    assert!(
+        sweeps.policy > 0 && sweeps.mdp > 0 && sweeps.blind > 0,
+        "{sweeps:?}"
+    );
+    // A flat model has no observed-part policy: it would be a blind one.
+    let tiger = common::tiger();
+    let flat =
+        SarsopStyleSearch::new(&tiger, SearchConfig::default(), &Budget::unlimited()).unwrap();
+    assert_eq!(flat.stats().start.policy, 0);
+}
+
+/// A tiny random POMDP (seeded): `n_s` states, `n_a` actions, `n_z` observations, discount
+/// 0.75 (so that exact value iteration converges in seconds), rewards in [-5, 5), two
+/// successors per row, and a random initial belief.
+pub fn tiny(seed: u64, n_s: usize, n_a: usize, n_z: usize) -> Momdp {
+    use rand_chacha::ChaCha8Rng;
+    use rand_chacha::rand_core::{Rng, SeedableRng};
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    let mut b = PomdpBuilder::new(
+        Names::Count(n_s),
+        Names::Count(n_a),
+        Names::Count(n_z),
+        0.75,
+    );
+    for s in 0..n_s {
+        for a in 0..n_a {
+            let (t1, t2) = (
+                (unit() * n_s as f64) as usize,
+                (unit() * n_s as f64) as usize,
+            );
+            let p = 0.2 + 0.6 * unit();
+            if t1 == t2 {
+                b.transition(s, a, t1, 1.0);
+            } else {
+                b.transition(s, a, t1, p).transition(s, a, t2, 1.0 - p);
+            }
+            let weights: Vec<f64> = (0..n_z).map(|_| 0.1 + unit()).collect();
+            let total: f64 = weights.iter().sum();
+            for (z, w) in weights.iter().enumerate() {
+                b.observation(a, s, z, w / total);
+            }
+            b.reward(s, a, 10.0 * unit() - 5.0);
+        }
+    }
+    let weights: Vec<f64> = (0..n_s).map(|_| 0.1 + unit()).collect();
+    let total: f64 = weights.iter().sum();
+    for (s, w) in weights.iter().enumerate() {
+        b.initial(s, w / total);
+    }
+    b.build().unwrap()
+}
+
+/// Exact value iteration's bracket of the optimum at b0.
+pub fn exact_bracket(model: &Momdp) -> (f64, f64) {
+    let exact = run_spec(&to(spec("exact"), 1e-5), model);
+    (
+        exact.report.lower_b0.unwrap(),
+        exact.report.upper_b0.unwrap(),
+    )
+}
+
+#[test]
+fn the_starting_bounds_bracket_the_optimum_after_any_number_of_sweeps() {
+    let interrupted = Budget::unlimited().with_interrupt(Arc::new(AtomicBool::new(true)));
+    for seed in 0..6 {
+        let model = tiny(100 + seed, 3, 3, 2);
+        let (lo_opt, up_opt) = exact_bracket(&model);
+        for budget in [Budget::unlimited(), interrupted.clone()] {
+            // Interrupted, every table stops after its first sweep.
+            let search = SarsopStyleSearch::new(&model, SearchConfig::default(), &budget).unwrap();
+            let (lo, up) = search.bounds();
+            assert!(
+                lo <= up_opt + 1e-9 && up >= lo_opt - 1e-9,
+                "seed {seed}: start [{lo}, {up}], optimum in [{lo_opt}, {up_opt}]"
+            );
+        }
+    }
+}
+
+#[test]
+fn above_a_million_transitions_the_coarser_precision_still_brackets_the_converged_bounds() {
+    // 1.08 million transitions: the tables stop at 1e-6 of the value scale (10 / 0.5 = 20),
+    // each still a bound.
+    let model = random_sparse(4, 270_000, 2, 2, 0.5);
+    assert!(model.num_transitions() > 1_000_000);
+    let fib = run_spec(&tight(spec("fib")), &model).report.value_b0;
+    let blind = run_spec(&tight(spec("blind")), &model).report.value_b0;
+    let search =
+        SarsopStyleSearch::new(&model, SearchConfig::default(), &Budget::unlimited()).unwrap();
+    let (lo, up) = search.bounds();
+    assert!(
+        lo <= blind + 1e-9 && up >= fib - 1e-9,
+        "blind {blind} [{lo}, {up}] fib {fib}"
+    );
+    // Looser than the converged bounds by at most the margin of their tolerance.
+    let loose = 1e-6 * 20.0 * 0.5 / (1.0 - 0.5);
+    assert!(
+        blind - lo <= loose && up - fib <= loose,
+        "blind {blind} [{lo}, {up}] fib {fib}"
+    );
+    let coarser = SearchConfig {
+        start_precision: 1e-3,
+        ..SearchConfig::default()
+    };
+    let quick = SarsopStyleSearch::new(&model, coarser, &Budget::unlimited()).unwrap();
+    let (qlo, qup) = quick.bounds();
+    assert!(
+        qlo <= blind + 1e-9 && qup >= fib - 1e-9,
+        "blind {blind} [{qlo}, {qup}] fib {fib}"
+    );
+    assert!(quick.stats().start.mdp < search.stats().start.mdp);
+}
+
+#[test]
+fn a_start_precision_that_is_not_positive_is_refused_by_name() {
+    let config = SearchConfig {
+        start_precision: 0.0,
+        ..SearchConfig::default()
+    };
+    let spec = SolverSpec::new(SolverKind::Sarsop(config));
+    let err = solve(
+        &spec,
+        &Problem::new(common::tiger()),
+        &Budget::unlimited(),
+        |_| {},
+    )
+    .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "invalid start precision: 0 is out of range"
+    );
+}
