@@ -1,12 +1,14 @@
 //! `cargo xtask`: the project's automation, written in Rust.
 //!
 //! - `cargo xtask reproduce [--check]`: regenerates the paper's Figure 2 and Figure 3 data
-//!   in `fixtures/` (`fig2.json`, `fig2-timings.json`, `fig3.json`) and their plots
-//!   (`fig2.svg`, `fig3.svg`); with `--check`, recomputes the data and fails with a diff
-//!   when a committed fixture is stale, writing nothing.
-//! - `cargo xtask fuzz [--seconds N]`: runs every fuzz target of `fuzz/` for N seconds each
-//!   (default 60) with cargo-fuzz on stable (`-s none`), starting from the seed corpora in
-//!   `fuzz/seeds/`, and reports the executions per target and in total.
+//!   and our Figure 4 in `fixtures/` (`fig2.json`, `fig2-timings.json`, `fig3.json`,
+//!   `fig4.json`, `fig4-timings.json`) and their plots (`fig2.svg`, `fig3.svg`,
+//!   `fig4.svg`); with `--check`, recomputes the data and fails with a diff when a
+//!   committed fixture is stale, writing nothing.
+//! - `cargo xtask fuzz [--seconds N] [TARGET ...]`: runs every fuzz target of `fuzz/` (or
+//!   those named) for N seconds each (default 60) with cargo-fuzz on stable (`-s none`),
+//!   starting from the seed corpora in `fuzz/seeds/`, and reports the executions per target
+//!   and in total.
 //! - `cargo xtask lint`: `cargo fmt --check` and `cargo clippy -D warnings` over the
 //!   workspace, the checks every commit must pass.
 
@@ -14,6 +16,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
+use xtask::fig4::{Fig4Config, SOLVERS, fig4, fig4_svg};
 use xtask::figures::{Fig2Config, Fig3Config, PeakMemory, fig2, fig3};
 use xtask::fixtures::{diff, fixture_text};
 use xtask::plot::{fig2_svg, fig3_svg};
@@ -21,9 +24,11 @@ use xtask::plot::{fig2_svg, fig3_svg};
 const USAGE: &str = "usage: cargo xtask <task>
 
 tasks:
-  reproduce [--check]   regenerate the paper's Figure 2 and 3 data and plots in fixtures/;
+  reproduce [--check]   regenerate Figures 2, 3 (the paper's) and 4 (types) in fixtures/;
                         --check recomputes the data and fails if a committed fixture is stale
-  fuzz [--seconds N]    run every fuzz target for N seconds (default 60) and count executions
+  fuzz [--seconds N] [TARGET...]
+                        run every fuzz target (or those named) for N seconds each (default
+                        60) and count executions
   lint                  cargo fmt --check and cargo clippy -D warnings";
 
 fn main() -> ExitCode {
@@ -33,14 +38,7 @@ fn main() -> ExitCode {
         ["reproduce"] => reproduce(false),
         ["reproduce", "--check"] => reproduce(true),
         ["lint"] => lint(),
-        ["fuzz"] => fuzz(60),
-        ["fuzz", "--seconds", n] => match n.parse() {
-            Ok(n) if n > 0 => fuzz(n),
-            _ => {
-                eprintln!("error: --seconds needs a positive whole number, not `{n}`");
-                ExitCode::from(2)
-            }
-        },
+        ["fuzz", rest @ ..] => fuzz_command(rest),
         [] => {
             eprintln!("{USAGE}");
             ExitCode::from(2)
@@ -102,9 +100,13 @@ fn reproduce(check: bool) -> ExitCode {
     let t3 = Instant::now();
     let f3 = fig3(&Fig3Config::full(), &mut |m| log("figure 3", m));
     eprintln!("figure 3 computed in {:.1} s", t3.elapsed().as_secs_f64());
+    let t4 = Instant::now();
+    let (f4, timings4) = fig4(&Fig4Config::full(), &SOLVERS, &mut |m| log("figure 4", m));
+    eprintln!("figure 4 computed in {:.1} s", t4.elapsed().as_secs_f64());
     let fixtures = [
         ("fig2.json", fixture_text(&f2)),
         ("fig3.json", fixture_text(&f3)),
+        ("fig4.json", fixture_text(&f4)),
     ];
     if check {
         let mut stale = false;
@@ -125,9 +127,9 @@ fn reproduce(check: bool) -> ExitCode {
             ExitCode::SUCCESS
         };
     }
-    let plots = match (fig2_svg(&f2, &timings), fig3_svg(&f3)) {
-        (Ok(a), Ok(b)) => [("fig2.svg", a), ("fig3.svg", b)],
-        (Err(e), _) | (_, Err(e)) => {
+    let plots = match (fig2_svg(&f2, &timings), fig3_svg(&f3), fig4_svg(&f4)) {
+        (Ok(a), Ok(b), Ok(c)) => [("fig2.svg", a), ("fig3.svg", b), ("fig4.svg", c)],
+        (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => {
             eprintln!("error: cannot draw the figures: {e}");
             return ExitCode::FAILURE;
         }
@@ -137,14 +139,15 @@ fn reproduce(check: bool) -> ExitCode {
         return ExitCode::FAILURE;
     }
     let timings_text = fixture_text(&timings);
+    let timings4_text = fixture_text(&timings4);
     let all = fixtures
         .iter()
         .chain(plots.iter())
         .map(|(n, t)| (*n, t.as_str()))
-        .chain(std::iter::once((
-            "fig2-timings.json",
-            timings_text.as_str(),
-        )));
+        .chain([
+            ("fig2-timings.json", timings_text.as_str()),
+            ("fig4-timings.json", timings4_text.as_str()),
+        ]);
     for (name, text) in all {
         let path = dir.join(name);
         if let Err(e) = write(&path, text) {
@@ -189,7 +192,34 @@ fn lint() -> ExitCode {
 /// The fuzz targets of `fuzz/`.
 const FUZZ_TARGETS: [&str; 3] = ["pomdp_parser", "scenario_loader", "policy_decoder"];
 
-fn fuzz(seconds: u64) -> ExitCode {
+/// `fuzz [--seconds N] [TARGET ...]`: every target when none is named.
+fn fuzz_command(args: &[&str]) -> ExitCode {
+    let (seconds, targets) = match args {
+        ["--seconds", n, targets @ ..] => match n.parse() {
+            Ok(n) if n > 0 => (n, targets),
+            _ => {
+                eprintln!("error: --seconds needs a positive whole number, not `{n}`");
+                return ExitCode::from(2);
+            }
+        },
+        targets => (60, targets),
+    };
+    if let Some(unknown) = targets.iter().find(|t| !FUZZ_TARGETS.contains(t)) {
+        eprintln!(
+            "error: no fuzz target `{unknown}`; the targets are {}",
+            FUZZ_TARGETS.join(", ")
+        );
+        return ExitCode::from(2);
+    }
+    let targets: Vec<&str> = if targets.is_empty() {
+        FUZZ_TARGETS.to_vec()
+    } else {
+        targets.to_vec()
+    };
+    fuzz(seconds, &targets)
+}
+
+fn fuzz(seconds: u64, targets: &[&str]) -> ExitCode {
     let fuzz_dir = root().join("fuzz");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let installed = Command::new(&cargo)
@@ -202,7 +232,7 @@ fn fuzz(seconds: u64) -> ExitCode {
     }
     let mut total = 0u64;
     let mut failed = Vec::new();
-    for target in FUZZ_TARGETS {
+    for &target in targets {
         let corpus = fuzz_dir.join("corpus").join(target);
         let seeds = fuzz_dir.join("seeds").join(target);
         if let Err(e) = std::fs::create_dir_all(&corpus) {

@@ -12,20 +12,28 @@ use serde_json::{Value, json};
 use tandem_humans::HumanKind;
 use tandem_model::Scenario;
 use tandem_pomdp::Policy;
+use tandem_pomdp::format::pomdpx::{PomdpxWriteError, write_pomdpx};
+use tandem_pomdp::format::sarsop_policy::{SarsopPolicyWriteError, write_sarsop_policy};
 use tandem_sim::{
     BatchConfig, BatchResult, DomainWorld, ModelWorld, Stat, Summary, run_batch, run_episode,
 };
+use tandem_solvers::policy_file::PolicyPayload;
 use tandem_solvers::{Report, SolverKind, Target, TerminationReason};
 
 use crate::UsageError;
 use crate::cli::{
-    Command, ExportArgs, InfoArgs, ModelArgs, RunArgs, SimulateArgs, SolveArgs, WatchArgs,
+    Command, ExportArgs, ExportFormat, ExportPolicyArgs, InfoArgs, ModelArgs, RunArgs,
+    SimulateArgs, SolveArgs, WatchArgs,
 };
 use crate::cli::{SolverArgs, SweepArg};
-use crate::load::{Limits, Model, human_bytes, load_model, load_policy, save_policy, write_atomic};
+use crate::load::{
+    Limits, Model, human_bytes, load_model, load_policy, load_policy_file, model_file, save_policy,
+    write_atomic,
+};
 use crate::progress::{episodes_bar, spinner};
 use crate::render;
 use crate::solve::{RunFlags, plan, run_solver};
+use crate::{flags, output};
 
 /// Runs a subcommand.
 pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
@@ -38,26 +46,34 @@ pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
         Command::Run(args) => run_all(args, interrupt),
         Command::Watch(args) => watch(args),
         Command::Export(args) => export(args),
+        Command::ExportPolicy(args) => export_policy(args),
+        Command::Fit(args) => crate::fit::run(args),
     }
 }
 
 fn model(args: &ModelArgs) -> Result<Model> {
-    load_model(
+    // A phase of its own: building grid-12 takes seconds, and a Ctrl-C then exits at once.
+    let bar = spinner(&format!(
+        "loading {}",
+        args.model.as_deref().unwrap_or("paper")
+    ));
+    let model = load_model(
         args.model.as_deref(),
         Limits {
             max_bytes: args.max_memory,
         },
-    )
+    );
+    bar.finish_and_clear();
+    model
 }
 
 /// Runs `f` on a pool of `threads` workers, or on the global pool.
 fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
     match threads {
         None => Ok(f()),
-        Some(0) => Err(UsageError("--threads must be at least 1".into()).into()),
         Some(n) => {
             let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
+                .num_threads(flags::threads(n)?)
                 .build()
                 .context("cannot start the worker threads")?;
             Ok(pool.install(f))
@@ -120,6 +136,9 @@ fn info(args: InfoArgs) -> Result<ExitCode> {
         if let Some(n) = mmdp_states {
             v["mmdp_states"] = json!(n);
         }
+        if let Some(types) = human_types_json(&model) {
+            v["human_types"] = types;
+        }
         print_json(&v)?;
         return Ok(ExitCode::SUCCESS);
     }
@@ -140,8 +159,44 @@ fn info(args: InfoArgs) -> Result<ExitCode> {
     if let Some(n) = mmdp_states {
         rows.push(("MMDP states", n.to_string()));
     }
+    if let Some(d) = model
+        .domain()
+        .filter(|d| !d.domain().scenario().human_types.is_empty())
+    {
+        let d = d.domain();
+        rows.push((
+            "hidden values per x",
+            format!("{} types × {} intentions", d.num_types(), d.objects() + 1),
+        ));
+        for t in 0..d.num_types() {
+            let h = d.human_type(t);
+            rows.push((
+                if t == 0 { "human types" } else { "" },
+                format!("{} (prior {:.4}): {}", h.name, h.prior, h.kind),
+            ));
+        }
+    }
     print!("{}", render::pairs(&rows));
     Ok(ExitCode::SUCCESS)
+}
+
+/// A scenario's `[[human_types]]` for `info --json` (priors normalised); `None` without.
+fn human_types_json(model: &Model) -> Option<Value> {
+    let d = model.domain()?.domain();
+    if d.scenario().human_types.is_empty() {
+        return None;
+    }
+    let types: Vec<Value> = (0..d.num_types())
+        .map(|t| {
+            let h = d.human_type(t);
+            let mut v = json!({ "name": h.name, "prior": h.prior, "kind": h.kind.name() });
+            for (key, value) in h.kind.parameters() {
+                v[key] = json!(value);
+            }
+            v
+        })
+        .collect();
+    Some(Value::Array(types))
 }
 
 /// The kebab-case name of a termination, as serde writes it.
@@ -192,32 +247,17 @@ fn termination_text(report: &Report) -> String {
     }
 }
 
-/// Values above this would lose all precision (and sums of them overflow).
-const MAX_VALUE: f64 = 1e300;
-
-/// Refuses a model whose discounted values could overflow.
+/// Refuses a model whose discounted values could overflow (the solvers check it too; this
+/// names the model and refuses before any work).
 fn check_values(model: &Model) -> Result<()> {
-    let m = model.momdp();
-    let bound = m.value_bound();
-    if m.discount() < 1.0 && bound > MAX_VALUE {
-        let (lo, hi) = m.reward_range();
-        let size = if bound.is_finite() {
-            format!("up to {bound:e}")
-        } else {
-            "beyond the range of floating point".to_string()
-        };
-        anyhow::bail!(
-            "{}: rewards as large as {:e} with discount {} give values {size}, too large to \
-             compute with (scale the rewards down)",
-            model.label(),
-            lo.abs().max(hi.abs()),
-            m.discount(),
-        );
-    }
-    Ok(())
+    model
+        .momdp()
+        .check_value_scale()
+        .with_context(|| model.label().to_string())
 }
 
 fn solve_command(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
+    output::check(&args.output, model_file(args.model.model.as_deref()))?;
     let model = model(&args.model)?;
     check_values(&model)?;
     let flags = RunFlags {
@@ -284,10 +324,15 @@ fn horizon(flag: Option<u32>, model: &Model) -> Result<u32> {
         if h == 0 {
             return Err(UsageError("--horizon must be at least 1".into()).into());
         }
+        flags::warn_long_horizon(h, "--horizon");
         return Ok(h);
     }
     match model.domain() {
-        Some(d) => Ok(d.domain().scenario().horizon),
+        Some(d) => {
+            let h = d.domain().scenario().horizon;
+            flags::warn_long_horizon(h, &format!("the horizon of {}", model.label()));
+            Ok(h)
+        }
         None => {
             let g = model.momdp().discount();
             if g >= 1.0 {
@@ -300,7 +345,7 @@ fn horizon(flag: Option<u32>, model: &Model) -> Result<u32> {
             if g <= 0.0 {
                 return Ok(1);
             }
-            Ok(((1e-3f64).ln() / g.ln()).ceil().max(1.0) as u32)
+            Ok(flags::default_horizon(model.label(), g))
         }
     }
 }
@@ -332,7 +377,7 @@ fn batch(
     let progress = |n: u64| bar.set_position(n);
     let result = match (model.domain(), human) {
         (Some(d), Some(h)) => run_batch(
-            || DomainWorld::new(d, model.momdp(), h.build()),
+            || DomainWorld::of_kind(d, model.momdp(), h),
             policy,
             config,
             &progress,
@@ -354,9 +399,16 @@ fn stat_json(s: &Stat) -> Value {
 }
 
 fn summary_json(summary: &Summary) -> Value {
+    // No episode finished (an interrupt came first): no numbers, rather than zeros.
+    if summary.episodes == 0 {
+        return Value::Null;
+    }
     let mut metrics = serde_json::Map::new();
     for (name, s) in summary.metrics() {
         metrics.insert(name.to_string(), stat_json(s));
+    }
+    if let Some(s) = &summary.type_posterior {
+        metrics.insert("type_posterior".to_string(), stat_json(s));
     }
     Value::Object(metrics)
 }
@@ -368,9 +420,10 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
     if args.episodes == 0 {
         return Err(UsageError("--episodes must be at least 1".into()).into());
     }
-    let (file, policy) = load_policy(&args.policy, &model)?;
+    let loaded = load_policy(&args.policy, &model, args.model.max_memory)?;
     // An online planner's decisions stop early on Ctrl-C too, so the batch sees it at once.
-    let policy = policy
+    let policy = loaded
+        .policy
         .with_budget(tandem_solvers::Budget::unlimited().with_interrupt(Arc::clone(&interrupt)));
     let config = BatchConfig {
         episodes: args.episodes,
@@ -379,9 +432,14 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
     };
     crate::keep_results_on_interrupt();
     let bar = episodes_bar(args.episodes, "simulating");
-    let result = with_threads(args.threads, || {
-        batch(&model, &policy, human, config, &bar, &interrupt)
-    })??;
+    let result = match &args.traces {
+        Some(path) => with_threads(args.threads, || {
+            crate::fit::batch_with_traces(&model, &policy, human, config, &bar, &interrupt, path)
+        })??,
+        None => with_threads(args.threads, || {
+            batch(&model, &policy, human, config, &bar, &interrupt)
+        })??,
+    };
     bar.finish_and_clear();
     let s = &result.summary;
     let human_name = human.map_or("none".to_string(), |h| h.to_string());
@@ -389,7 +447,7 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
         print_json(&json!({
             "model": model.label(),
             "policy": args.policy.display().to_string(),
-            "solver": file.solver,
+            "solver": loaded.solver,
             "human": human_name,
             "episodes": s.episodes,
             "requested_episodes": args.episodes,
@@ -400,7 +458,12 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
         }))?;
     } else if args.csv {
         println!("metric,mean,std,ci95_low,ci95_high");
-        for (name, st) in s.metrics() {
+        for (name, st) in s
+            .metrics()
+            .into_iter()
+            .chain(typed_metric(s))
+            .filter(|_| s.episodes > 0)
+        {
             println!(
                 "{name},{},{},{},{}",
                 st.mean, st.std, st.ci95[0], st.ci95[1]
@@ -411,7 +474,7 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
             "{}: policy {} ({}), human {human_name}, {} episodes{}, seed {}, horizon {horizon}",
             model.label(),
             args.policy.display(),
-            file.solver,
+            loaded.solver,
             s.episodes,
             if result.partial {
                 format!(" (PARTIAL: interrupted, {} requested)", args.episodes)
@@ -420,9 +483,14 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
             },
             args.seed
         );
+        if s.episodes == 0 {
+            println!("no episode finished before the interrupt");
+        }
         let rows: Vec<Vec<String>> = s
             .metrics()
-            .iter()
+            .into_iter()
+            .chain(typed_metric(s))
+            .filter(|_| s.episodes > 0)
             .map(|(name, st)| {
                 vec![
                     name.to_string(),
@@ -444,7 +512,15 @@ fn simulate(args: SimulateArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> 
     })
 }
 
+/// The `type_posterior` metric, where the batch has it.
+fn typed_metric(s: &Summary) -> Option<(&'static str, &Stat)> {
+    s.type_posterior.as_ref().map(|t| ("type_posterior", t))
+}
+
 fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
+    if args.episodes == 0 {
+        return Err(UsageError("--episodes must be at least 1".into()).into());
+    }
     let model = model(&args.model)?;
     check_values(&model)?;
     let horizon = horizon(args.horizon, &model)?;
@@ -455,6 +531,8 @@ fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     };
     let mut rows = Vec::new();
     let mut records = Vec::new();
+    // Why the table is partial, if it is.
+    let mut stopped: Option<String> = None;
     crate::keep_results_on_interrupt();
     for &solver in &SolverKind::NAMES[..3] {
         if solver == "mmdp" && model.domain().is_none() {
@@ -464,20 +542,13 @@ fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
             );
             continue;
         }
-        let flags = RunFlags {
-            epsilon: args.epsilon,
-            max_iterations: None,
-            time_limit: None,
-            max_bytes: args.model.max_memory,
-            sweep: Some(SweepArg::GaussSeidel),
-            resolution: (solver == "belief-mdp").then_some(args.resolution),
+        let (report, policy) = match run_solve(&args, &model, solver, &interrupt)? {
+            Ok(solved) => (solved.report, solved.policy),
+            Err(why) => {
+                stopped = Some(why);
+                break;
+            }
         };
-        let plan = plan(&SolverArgs::named(solver), &flags, Arc::clone(&interrupt))?;
-        let bar = spinner(&format!("solving with {solver}"));
-        let solved = with_threads(args.threads, || run_solver(&model, &plan, &bar))??;
-        bar.finish_and_clear();
-        let report = solved.report;
-        let policy = solved.policy;
         for &human in &humans {
             let config = BatchConfig {
                 episodes: args.episodes,
@@ -497,24 +568,20 @@ fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
             bar.finish_and_clear();
             let s = &result.summary;
             let h = human.map_or("-".to_string(), |h| h.to_string());
-            rows.push(vec![
-                solver.to_string(),
-                h.clone(),
-                format!("{:.2}", report.value_b0),
-                format!(
-                    "{:.2} ± {:.2}",
-                    s.discounted_return.mean,
-                    half(&s.discounted_return)
-                ),
-                format!("{:.1}", s.steps.mean),
-                format!("{:.0}%", 100.0 * s.completed.mean),
-                format!("{:.2}", s.conflicts.mean),
-                format!("{:.2}", s.collisions.mean),
-                format!("{:.2}", s.human_blocked.mean),
-                format!("{:.2}", s.took_intended.mean),
-                format!("{:.2}", s.robot_deliveries.mean),
-                format!("{:.2}", s.human_deliveries.mean),
-            ]);
+            rows.push(render::run_row(
+                solver,
+                &h,
+                report.value_b0,
+                s,
+                result.partial,
+            ));
+            if result.partial {
+                stopped = Some(format!(
+                    "interrupted: {solver} vs {h} has {} of {} episodes; the rows after it \
+                     were not run",
+                    s.episodes, args.episodes
+                ));
+            }
             records.push(json!({
                 "solver": solver,
                 "human": h,
@@ -529,11 +596,30 @@ fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
             }
         }
         if interrupt.load(Ordering::Relaxed) {
+            stopped.get_or_insert_with(|| "interrupted".to_string());
             break;
         }
     }
+    print_run(&args, &model, horizon, &rows, records, stopped.as_deref())?;
+    Ok(if stopped.is_some() || interrupt.load(Ordering::Relaxed) {
+        ExitCode::from(130)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Prints `run`'s table (or JSON), marked partial with the reason when `stopped` says why.
+fn print_run(
+    args: &RunArgs,
+    model: &Model,
+    horizon: u32,
+    rows: &[Vec<String>],
+    records: Vec<Value>,
+    stopped: Option<&str>,
+) -> Result<()> {
     if args.json {
         print_json(&json!({
+            "partial": stopped.is_some(),
             "model": model.label(),
             "episodes": args.episodes,
             "seed": args.seed,
@@ -566,32 +652,64 @@ fn run_all(args: RunArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
                     "robot del.",
                     "human del.",
                 ],
-                &rows
+                rows
             )
         );
         println!(
             "(return: mean ± 95% half-width; conflicts = collisions + blocked + took intended)"
         );
+        if let Some(why) = stopped {
+            println!("PARTIAL: {why}");
+        }
     }
-    Ok(if interrupt.load(Ordering::Relaxed) {
-        ExitCode::from(130)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(())
 }
 
-fn half(s: &Stat) -> f64 {
-    (s.ci95[1] - s.ci95[0]) / 2.0
+/// Solves `model` with one of the paper's solvers for `run`: the solved policy, or why the
+/// run stops here (an interrupt while solving).
+fn run_solve(
+    args: &RunArgs,
+    model: &Model,
+    solver: &str,
+    interrupt: &Arc<AtomicBool>,
+) -> Result<std::result::Result<tandem_solvers::Solved, String>> {
+    let flags = RunFlags {
+        epsilon: args.epsilon,
+        max_iterations: None,
+        time_limit: None,
+        max_bytes: args.model.max_memory,
+        sweep: Some(SweepArg::GaussSeidel),
+        resolution: (solver == "belief-mdp").then_some(args.resolution),
+    };
+    let plan = plan(&SolverArgs::named(solver), &flags, Arc::clone(interrupt))?;
+    let bar = spinner(&format!("solving with {solver}"));
+    let solved = with_threads(args.threads, || run_solver(model, &plan, &bar))?;
+    bar.finish_and_clear();
+    let solved = match solved {
+        Err(e) if crate::is_interrupt(&e) => {
+            return Ok(Err(format!(
+                "interrupted while solving with {solver} ({e}); its rows and those after were \
+                 not run"
+            )));
+        }
+        other => other?,
+    };
+    if solved.report.termination == TerminationReason::Interrupted {
+        return Ok(Err(format!(
+            "interrupted while solving with {solver}; its rows and those after were not run"
+        )));
+    }
+    Ok(Ok(solved))
 }
 
 fn watch(args: WatchArgs) -> Result<ExitCode> {
     let model = model(&args.model)?;
     let human = human_for(&model, args.human)?;
     let horizon = horizon(args.horizon, &model)?;
-    let (_, policy) = load_policy(&args.policy, &model)?;
+    let policy = load_policy(&args.policy, &model, args.model.max_memory)?.policy;
     let (_, trace) = match (model.domain(), human) {
         (Some(d), Some(h)) => {
-            let mut world = DomainWorld::new(d, model.momdp(), h.build());
+            let mut world = DomainWorld::of_kind(d, model.momdp(), h);
             run_episode(&mut world, &policy, args.seed, 0, horizon, true)?
         }
         _ => {
@@ -601,10 +719,11 @@ fn watch(args: WatchArgs) -> Result<ExitCode> {
     };
     let trace = trace.expect("traced");
     let domain = model.domain().map(|d| d.domain());
+    let plain = args.frames || !render::stdout_draws_in_place();
     let mut out = std::io::stdout().lock();
     for t in 0..=trace.steps.len() {
         let frame = render::frame(domain, &trace, t, horizon);
-        if args.frames {
+        if plain {
             if t > 0 {
                 writeln!(out)?;
             }
@@ -622,24 +741,37 @@ fn watch(args: WatchArgs) -> Result<ExitCode> {
 }
 
 fn export(args: ExportArgs) -> Result<ExitCode> {
+    output::check(&args.output, model_file(args.model.model.as_deref()))?;
     let model = model(&args.model)?;
     write_atomic(&args.output, |f| {
         let w = std::io::BufWriter::new(f);
-        match (args.format, model.domain()) {
-            (crate::cli::ExportFormat::Pomdp, Some(d)) => d.export_pomdp(w),
-            (crate::cli::ExportFormat::Pomdp, None) => tandem_pomdp::write_pomdp(model.momdp(), w),
+        match args.format {
+            ExportFormat::Pomdp => match model.domain() {
+                Some(d) => d.export_pomdp(w),
+                None => tandem_pomdp::write_pomdp(model.momdp(), w),
+            }
+            .map_err(|e| match e {
+                tandem_pomdp::format::WriteError::Io(io) => io,
+                other => std::io::Error::other(other.to_string()),
+            }),
+            // A scenario's x is the observed variable, its hidden part the hidden one.
+            ExportFormat::Pomdpx => {
+                let named = model.domain().map(|d| d.named_momdp());
+                let m = named.as_ref().unwrap_or(model.momdp());
+                write_pomdpx(m, w).map_err(|e| match e {
+                    PomdpxWriteError::Io(io) => io,
+                    other => std::io::Error::other(other.to_string()),
+                })
+            }
         }
-        .map_err(|e| match e {
-            tandem_pomdp::format::WriteError::Io(io) => io,
-            other => std::io::Error::other(other.to_string()),
-        })
     })?;
     let m = model.momdp();
     let size = std::fs::metadata(&args.output)
         .map(|m| m.len())
         .unwrap_or(0);
-    // The file's observations are x' (times z for a model with several of each).
-    let observations = if m.is_flat() {
+    // In a .pomdp file the observations are x' (times z for a model with several of each);
+    // in a .pomdpx file x is a variable of its own.
+    let observations = if m.is_flat() || args.format == ExportFormat::Pomdpx {
         m.num_observations()
     } else {
         m.num_observed() * m.num_observations()
@@ -650,6 +782,54 @@ fn export(args: ExportArgs) -> Result<ExitCode> {
         human_bytes(size),
         m.num_states(),
         m.num_actions(),
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn export_policy(args: ExportPolicyArgs) -> Result<ExitCode> {
+    let inputs = model_file(args.model.model.as_deref())
+        .into_iter()
+        .chain([args.policy.clone()]);
+    output::check(&args.output, inputs)?;
+    let model = model(&args.model)?;
+    let file = load_policy_file(&args.policy, &model, args.model.max_memory)?;
+    let PolicyPayload::AlphaVectors(table) = &file.payload else {
+        return Err(UsageError(format!(
+            "{} holds a {} ({} policy), which has no alpha vectors to write as a SARSOP \
+             policy; the solvers with alpha vectors are qmdp, fib, blind, pbvi, perseus, sarsop \
+             and exact",
+            args.policy.display(),
+            file.payload.kind(),
+            file.solver
+        ))
+        .into());
+    };
+    let policy = table.to_policy(model.momdp()).map_err(|what| {
+        anyhow::anyhow!("cannot use the policy {}: {what}", args.policy.display())
+    })?;
+    let name = model.label().to_string();
+    write_atomic(&args.output, |f| {
+        write_sarsop_policy(
+            &policy.vectors,
+            model.momdp(),
+            &name,
+            std::io::BufWriter::new(f),
+        )
+        .map_err(|e| match e {
+            SarsopPolicyWriteError::Io(io) => io,
+            other => std::io::Error::other(other.to_string()),
+        })
+    })?;
+    let size = std::fs::metadata(&args.output)
+        .map(|m| m.len())
+        .unwrap_or(0);
+    eprintln!(
+        "wrote {} ({}, {} alpha vectors of {} over {} observed values)",
+        args.output.display(),
+        human_bytes(size),
+        policy.vectors.len(),
+        file.solver,
+        model.momdp().num_observed(),
     );
     Ok(ExitCode::SUCCESS)
 }

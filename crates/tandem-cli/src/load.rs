@@ -2,14 +2,17 @@
 //! the command line.
 
 use std::fs;
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use tandem_model::{BuildError, DomainModel, Scenario};
+use tandem_pomdp::AlphaVectorPolicy;
 use tandem_pomdp::Momdp;
-use tandem_pomdp::format::{ParseOptions, parse_pomdp_bytes};
+use tandem_pomdp::format::pomdpx::parse_pomdpx_bytes;
+use tandem_pomdp::format::sarsop_policy::read_sarsop_policy_bytes;
+use tandem_pomdp::format::{ParseError, ParseOptions, SyntaxErrorKind, parse_pomdp_bytes};
 use tandem_solvers::SolvedPolicy;
 use tandem_solvers::policy_file::{self, PolicyFile};
 
@@ -74,12 +77,54 @@ impl Default for Limits {
     }
 }
 
-/// Reads a file, with the path in the error.
-fn read(path: &Path) -> Result<Vec<u8>> {
-    if path.is_dir() {
+/// Reads a file of at most `limit` bytes (`--max-memory`), with the path in the error: a
+/// regular file larger than the limit is refused by its size before anything is read, and
+/// a stream (a pipe, a device such as `/dev/zero`) is read to at most the limit.
+pub fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    let meta = match fs::metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            if fs::symlink_metadata(path).is_ok() {
+                bail!(
+                    "cannot read {}: it is a symbolic link to a file that does not exist",
+                    path.display()
+                );
+            }
+            bail!("cannot read {}: no such file", path.display());
+        }
+        // A link loop is `ELOOP`: "Too many levels of symbolic links".
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+    };
+    if meta.is_dir() {
         bail!("{} is a directory, not a file", path.display());
     }
-    fs::read(path).with_context(|| format!("cannot read {}", path.display()))
+    if meta.is_file() && meta.len() > limit {
+        bail!(
+            "cannot read {}: it is {}, more than the limit of {} (raise it with --max-memory)",
+            path.display(),
+            human_bytes(meta.len()),
+            human_bytes(limit)
+        );
+    }
+    let file = fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut bytes = Vec::with_capacity(if meta.is_file() {
+        meta.len() as usize
+    } else {
+        0
+    });
+    // One byte past the limit tells a stream that ends at the limit from a longer one.
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    if bytes.len() as u64 > limit {
+        bail!(
+            "cannot read {}: it goes on past the limit of {} (a stream is read to at most \
+             --max-memory; raise it to read more)",
+            path.display(),
+            human_bytes(limit)
+        );
+    }
+    Ok(bytes)
 }
 
 /// The file's extension in lower case.
@@ -97,7 +142,9 @@ pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
         return scenario_model(spec.to_string(), scenario, limits);
     }
     let path = PathBuf::from(spec);
-    if !path.exists() {
+    // `symlink_metadata` so that a dangling link or a link loop is read (and reported as
+    // such) rather than taken for a scenario name.
+    if fs::symlink_metadata(&path).is_err() {
         let looks_like_a_name = !spec.contains(['/', '.', '\\']);
         if looks_like_a_name {
             let names = Scenario::embedded_names();
@@ -114,19 +161,33 @@ pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
         }
         bail!("cannot read {spec}: no such file");
     }
-    let bytes = read(&path)?;
+    let bytes = read_bounded(&path, limits.max_bytes)?;
     // The extension decides; without one, the content does.
-    let pomdp = match extension(&path).as_deref() {
-        Some("pomdp") => true,
-        Some("toml") => false,
-        _ => !looks_like_toml(&bytes),
+    let format = match extension(&path).as_deref() {
+        Some("pomdp") => Format::Pomdp,
+        Some("pomdpx") | Some("xml") => Format::Pomdpx,
+        Some("toml") => Format::Toml,
+        _ if looks_like_xml(&bytes) => Format::Pomdpx,
+        _ if looks_like_toml(&bytes) => Format::Toml,
+        _ => Format::Pomdp,
     };
-    if pomdp {
+    if format == Format::Pomdpx {
         let options = ParseOptions {
             max_bytes: limits.max_bytes,
         };
-        let momdp = parse_pomdp_bytes(&bytes, &options)
-            .with_context(|| format!("{} is not a valid .pomdp file", path.display()))?;
+        let momdp = parse_pomdpx_bytes(&bytes, &options)
+            .with_context(|| format!("{} is not a valid .pomdpx file", path.display()))?;
+        return Ok(Model::Pomdp {
+            label: spec.to_string(),
+            momdp: Arc::new(momdp),
+        });
+    }
+    if format == Format::Pomdp {
+        let options = ParseOptions {
+            max_bytes: limits.max_bytes,
+        };
+        let momdp =
+            parse_pomdp_bytes(&bytes, &options).map_err(|e| pomdp_error(&path, &bytes, e))?;
         return Ok(Model::Pomdp {
             label: spec.to_string(),
             momdp: Arc::new(momdp),
@@ -137,6 +198,48 @@ pub fn load_model(spec: Option<&str>, limits: Limits) -> Result<Model> {
     let scenario = Scenario::from_toml(&text)
         .with_context(|| format!("{} is not a valid scenario", path.display()))?;
     scenario_model(spec.to_string(), scenario, limits)
+}
+
+/// A `.pomdp` parse error in the words of the command line: a model too large to load is
+/// not "invalid", and a scenario file given a `.pomdp` name is pointed out.
+fn pomdp_error(path: &Path, bytes: &[u8], e: ParseError) -> anyhow::Error {
+    let too_large = matches!(
+        &e,
+        ParseError::Syntax {
+            kind: SyntaxErrorKind::TooLarge { .. } | SyntaxErrorKind::TooMany { .. },
+            ..
+        }
+    );
+    if too_large {
+        return anyhow::Error::new(e).context(format!("cannot load {}", path.display()));
+    }
+    let hint = if looks_like_toml(bytes) {
+        " (it looks like a scenario TOML file: scenario files end in .toml)"
+    } else {
+        ""
+    };
+    anyhow::Error::new(e).context(format!(
+        "{} is not a valid .pomdp file{hint}",
+        path.display()
+    ))
+}
+
+/// The formats a model file may be in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Pomdp,
+    Pomdpx,
+    Toml,
+}
+
+/// XML (`.pomdpx`, a SARSOP `.policy`) starts with `<`, after an optional byte-order mark and
+/// white space.
+fn looks_like_xml(bytes: &[u8]) -> bool {
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
+    bytes
+        .iter()
+        .find(|b| !b.is_ascii_whitespace())
+        .is_some_and(|&b| b == b'<')
 }
 
 /// TOML files say `key = value`; `.pomdp` files say `key: value`.
@@ -171,48 +274,57 @@ fn scenario_model(label: String, scenario: Scenario, limits: Limits) -> Result<M
     })
 }
 
-/// Loads a policy file and checks it against the model.
-pub fn load_policy(path: &Path, model: &Model) -> Result<(PolicyFile, SolvedPolicy)> {
-    let bytes = read(path)?;
-    let file = policy_file::decode(&bytes, model.momdp())
-        .with_context(|| format!("cannot use the policy {}", path.display()))?;
-    let policy = file
-        .clone()
-        .into_policy(model.momdp())
-        .with_context(|| format!("cannot use the policy {}", path.display()))?;
-    Ok((file, policy))
+/// The file a model flag names, if it names one (an embedded scenario is no file).
+pub fn model_file(spec: Option<&str>) -> Option<PathBuf> {
+    spec.filter(|s| Scenario::embedded(s).is_err())
+        .map(PathBuf::from)
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename,
-/// so that a failed or interrupted write never leaves a broken file where a good one was.
+/// A policy read from a file, and what computed it.
+pub struct LoadedPolicy {
+    /// The solver's name (`sarsop-file` for the vectors of a SARSOP `.policy` file).
+    pub solver: String,
+    /// The policy, ready to act on the model.
+    pub policy: SolvedPolicy,
+}
+
+/// Loads a policy file of at most `limit` bytes and checks it against the model: tandem's
+/// own policy file, or SARSOP's `.policy` XML (alpha vectors with an action and an observed
+/// value each), told apart by their first bytes.
+pub fn load_policy(path: &Path, model: &Model, limit: u64) -> Result<LoadedPolicy> {
+    let bytes = read_bounded(path, limit)?;
+    let cannot = || format!("cannot use the policy {}", path.display());
+    if looks_like_xml(&bytes) {
+        let options = ParseOptions { max_bytes: limit };
+        let vectors = read_sarsop_policy_bytes(&bytes, model.momdp(), &options)
+            .with_context(|| format!("{}: not a SARSOP policy for this model", path.display()))
+            .with_context(cannot)?;
+        return Ok(LoadedPolicy {
+            solver: "sarsop-file".to_string(),
+            policy: SolvedPolicy::AlphaVectors(AlphaVectorPolicy::new(vectors)),
+        });
+    }
+    let file = policy_file::decode(&bytes, model.momdp()).with_context(cannot)?;
+    let solver = file.solver.clone();
+    let policy = file.into_policy(model.momdp()).with_context(cannot)?;
+    Ok(LoadedPolicy { solver, policy })
+}
+
+/// Loads a tandem policy file of at most `limit` bytes for the model (the file itself, not
+/// yet a policy), for commands that convert it.
+pub fn load_policy_file(path: &Path, model: &Model, limit: u64) -> Result<PolicyFile> {
+    let bytes = read_bounded(path, limit)?;
+    policy_file::decode(&bytes, model.momdp())
+        .with_context(|| format!("cannot use the policy {}", path.display()))
+}
+
+/// Writes an output file by the rule of [`crate::output`]: atomically for a regular file
+/// (keeping its permissions, through a symbolic link), directly for a device or FIFO.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut fs::File) -> std::io::Result<()>,
 ) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} is not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = fs::File::create(&tmp)?;
-        write(&mut f)?;
-        f.flush()?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("cannot write {}", path.display()));
-    }
-    Ok(())
+    crate::output::write(path, write)
 }
 
 /// Saves a policy file atomically.
@@ -222,46 +334,16 @@ pub fn save_policy(path: &Path, file: &PolicyFile) -> Result<u64> {
     Ok(bytes.len() as u64)
 }
 
-/// A byte count for people: `512 B`, `1.5 MB`, `3.2 GB`.
+/// A byte count for people: `512 B`, `1.5 MB`, `3.2 GB` (tandem-pomdp's [`Bytes`], so
+/// that every message names sizes alike).
+///
+/// [`Bytes`]: tandem_pomdp::Bytes
 pub fn human_bytes(b: u64) -> String {
-    const UNITS: [&str; 5] = ["B", "kB", "MB", "GB", "TB"];
-    let mut v = b as f64;
-    let mut u = 0;
-    while v >= 1000.0 && u + 1 < UNITS.len() {
-        v /= 1000.0;
-        u += 1;
-    }
-    if u == 0 {
-        format!("{b} B")
-    } else {
-        format!("{v:.1} {}", UNITS[u])
-    }
+    tandem_pomdp::Bytes(b).to_string()
 }
 
-/// Parses `--max-memory`: bytes with an optional unit (`500M`, `8G`, `2GiB`).
+/// Parses `--max-memory`: bytes with an optional unit (`500M`, `8G`, `2GiB`), as
+/// [`tandem_pomdp::parse_bytes`] reads them.
 pub fn parse_bytes(s: &str) -> std::result::Result<u64, String> {
-    let t = s.trim();
-    let split = t
-        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .unwrap_or(t.len());
-    let (num, unit) = t.split_at(split);
-    let value: f64 = num
-        .parse()
-        .map_err(|_| format!("`{s}` is not a size (try 500M or 8G)"))?;
-    let scale: f64 = match unit.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 1.0,
-        "k" | "kb" => 1e3,
-        "kib" => 1024.0,
-        "m" | "mb" => 1e6,
-        "mib" => 1024.0 * 1024.0,
-        "g" | "gb" => 1e9,
-        "gib" => 1024.0 * 1024.0 * 1024.0,
-        "t" | "tb" => 1e12,
-        _ => return Err(format!("`{s}` has an unknown unit (use K, M, G or T)")),
-    };
-    let bytes = value * scale;
-    if !bytes.is_finite() || bytes < 1.0 {
-        return Err(format!("`{s}` is not a positive size"));
-    }
-    Ok(bytes as u64)
+    tandem_pomdp::parse_bytes(s)
 }

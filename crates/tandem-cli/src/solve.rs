@@ -7,12 +7,12 @@
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use std::time::Duration;
 
 use anyhow::Result;
 use indicatif::ProgressBar;
 use tandem_solvers::{
-    Budget, Problem, Progress, Solved, SolverKind, SolverSpec, Sweep, Target, solve,
+    Budget, POMCP_MAX_PARTICLES, Problem, Progress, Solved, SolverError, SolverKind, SolverSpec,
+    Sweep, Target, solve,
 };
 
 use crate::UsageError;
@@ -65,6 +65,25 @@ fn at_least_one(flag: &str, value: Option<u64>) -> Result<()> {
     Ok(())
 }
 
+/// Refuses POMCP particle counts over [`POMCP_MAX_PARTICLES`], naming the flag that sets
+/// them: `--particles`, or `--simulations` when the particles default to the simulations.
+fn check_particles(simulations: Option<u32>, particles: Option<u32>) -> Result<()> {
+    match (simulations, particles) {
+        (_, Some(p)) if p > POMCP_MAX_PARTICLES => Err(UsageError(format!(
+            "--particles {p}: pomcp draws at most {POMCP_MAX_PARTICLES} (2^24) particles per \
+             decision"
+        ))
+        .into()),
+        (Some(n), None) if n > POMCP_MAX_PARTICLES => Err(UsageError(format!(
+            "--simulations {n}: --particles defaults to the simulations, and pomcp draws at \
+             most {POMCP_MAX_PARTICLES} (2^24) particles per decision; give --particles N with \
+             N at most {POMCP_MAX_PARTICLES}"
+        ))
+        .into()),
+        _ => Ok(()),
+    }
+}
+
 /// The specification the flags describe: the named solver with its defaults, then each
 /// flag applied to the setting it names.
 pub fn spec_from_flags(args: &SolverArgs, flags: &RunFlags) -> Result<SolverSpec> {
@@ -78,6 +97,8 @@ pub fn spec_from_flags(args: &SolverArgs, flags: &RunFlags) -> Result<SolverSpec
     at_least_one("--particles", args.particles.map(u64::from))?;
     at_least_one("--depth", args.depth.map(u64::from))?;
     at_least_one("--resolution", flags.resolution.map(u64::from))?;
+    at_least_one("--max-iterations", flags.max_iterations)?;
+    check_particles(args.simulations, args.particles)?;
     if let Some(sweep) = flags.sweep {
         match spec.solver.sweep_mut() {
             Some(s) => *s = sweep.into(),
@@ -179,15 +200,7 @@ pub fn budget_from_flags(flags: &RunFlags, interrupt: Arc<AtomicBool>) -> Result
         .with_interrupt(interrupt)
         .with_memory_limit(usize::try_from(flags.max_bytes).unwrap_or(usize::MAX));
     if let Some(s) = flags.time_limit {
-        let limit = Duration::try_from_secs_f64(s)
-            .ok()
-            .filter(|d| !d.is_zero())
-            .ok_or_else(|| {
-                UsageError(format!(
-                    "--time-limit {s}: the time limit must be a positive number of seconds"
-                ))
-            })?;
-        budget = budget.with_time_limit(limit);
+        budget = budget.with_time_limit(crate::flags::time_limit(s)?);
     }
     Ok(budget)
 }
@@ -235,5 +248,17 @@ pub fn run_solver(model: &Model, plan: &SolvePlan, bar: &ProgressBar) -> Result<
         };
         problem = problem.with_joint(domain.joint_mdp());
     }
-    Ok(solve(&plan.spec, &problem, &plan.budget, observer(bar))?)
+    solve(&plan.spec, &problem, &plan.budget, observer(bar)).map_err(grid_hint)
+}
+
+/// Names the flag behind the belief grid's limits: `--max-memory` sets the byte limit, and
+/// the vertex limit is the most vertices a grid can number.
+fn grid_hint(e: SolverError) -> anyhow::Error {
+    match e {
+        SolverError::GridTooManyBytes { .. } => anyhow::anyhow!("{e}; --max-memory sets the limit"),
+        SolverError::GridTooLarge { .. } => {
+            anyhow::anyhow!("{e}; that is the most vertices a grid can number")
+        }
+        other => other.into(),
+    }
 }

@@ -108,6 +108,20 @@ pub enum ModelError {
         /// The value given.
         value: f64,
     },
+    /// Rewards so large that the discounted values could overflow.
+    #[error(
+        "rewards as large as {reward:e} with discount {discount} give values {}, too large to \
+         compute with (scale the rewards down)",
+        if bound.is_finite() { format!("up to {bound:e}") } else { "beyond the range of floating point".to_string() }
+    )]
+    ValuesTooLarge {
+        /// The largest |R(s, a)|.
+        reward: f64,
+        /// The discount.
+        discount: f64,
+        /// The bound on the values, max |R| / (1 - γ).
+        bound: f64,
+    },
     /// A model given as a joint-action MDP ([`crate::JointMdp`]) is not of that shape.
     #[error("not a joint-action MDP: {reason}")]
     NotJoint {

@@ -29,6 +29,7 @@
 
 mod belief;
 mod builder;
+mod bytes;
 mod error;
 pub mod format;
 mod generative;
@@ -39,13 +40,14 @@ mod policy;
 
 pub use belief::{Belief, Branch};
 pub use builder::PomdpBuilder;
+pub use bytes::{Bytes, parse_bytes};
 pub use error::{BeliefError, ModelError, Place};
 pub use format::pomdpx::{PomdpxError, parse_pomdpx, to_pomdpx_string, write_pomdpx};
 pub use format::sarsop_policy::{read_sarsop_policy, write_sarsop_policy};
 pub use format::{ParseError, parse_pomdp, to_pomdp_string, write_pomdp};
 pub use generative::{Step, sample_weighted, uniform_index, unit_f64};
 pub use joint::JointMdp;
-pub use model::{Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows};
+pub use model::{MAX_VALUE, Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows};
 pub use policy::{
     AlphaVectorPolicy, AlphaVectors, Policy, TIE_TOLERANCE, first_best, value_at_initial,
 };

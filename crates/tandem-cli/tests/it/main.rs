@@ -3,5 +3,9 @@
 mod bad_inputs;
 mod cli;
 mod common;
+mod formats;
 mod interrupt;
+mod numeric_flags;
+mod output;
 mod solvers;
+mod types;

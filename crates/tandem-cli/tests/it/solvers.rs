@@ -50,14 +50,14 @@ fn every_new_solver_solves_tiger_and_reports_its_bounds() {
             "pbvi",
             &["--points", "64", "--seed", "3"],
             "converged",
-            Some((19.27, 19.3721)),
+            Some((19.3701, 19.3721)),
             None,
         ),
         (
             "perseus",
             &["--points", "200", "--seed", "3"],
             "converged",
-            Some((19.27, 19.3721)),
+            Some((19.3701, 19.3721)),
             None,
         ),
         (
@@ -78,8 +78,8 @@ fn every_new_solver_solves_tiger_and_reports_its_bounds() {
             "exact",
             &["--epsilon", "1e-4"],
             "converged",
-            Some((19.36, 19.3721)),
-            Some((19.3711, 19.38)),
+            Some((19.3661, 19.3721)),
+            Some((19.3711, 19.3771)),
         ),
         (
             "pomcp",
@@ -314,9 +314,10 @@ fn plain_progress_prints_log_lines_and_none_prints_nothing() {
         s(&policy),
     ]);
     assert_eq!(plain.code, 0, "{}", plain.stderr);
+    let phases: Vec<&str> = plain.stderr.lines().collect();
     assert_eq!(
-        plain.stderr.lines().next(),
-        Some("solving paper with qmdp"),
+        phases[..2],
+        ["loading paper", "solving paper with qmdp"],
         "{}",
         plain.stderr
     );
