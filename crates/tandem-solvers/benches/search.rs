@@ -7,12 +7,17 @@
 //! skipped with a note); a filter such as `-- gap/grid-10` runs one case. Groups:
 //!
 //! - `gap`: the wall time until the gap at b0 is at most 10%, 5%, 2% and 1% of the lower
-//!   bound, set-up included, on every shared file with a discount below 1, on `paper` (also
-//!   with its model build counted, as `tandem solve paper` spends it), `grid-8` and
-//!   `grid-10`. A fraction not reached within the 60 s limit counts as 60 s;
-//! - `start`: the time until the first trial may begin (the starting bounds) on `grid-10`;
-//! - `hallway`: the time until Hallway's gap at b0 is at most 0.10, and (printed) the gap
-//!   after 60 s.
+//!   bound, set-up included, on every shared file with a discount below 1 but Hallway, on
+//!   `paper` (also with its model build counted, as `tandem solve paper` spends it), and
+//!   with `TANDEM_SEARCH_BENCH=long` on `grid-8` and `grid-10`. A fraction not reached
+//!   within the 60 s limit counts as 60 s;
+//! - `grid-10/start` (long): the time until the first trial may begin (the starting
+//!   bounds) on `grid-10`;
+//! - `Hallway.pomdp-{sawtooth,lp}/gap-0.1` (long): the time until Hallway's gap at b0 is at
+//!   most 0.10 with each upper bound, and (printed) the gap after 60 s.
+//!
+//! The default run takes a few minutes; the long one (every case above, each model run
+//! eleven times for up to 60 s) about an hour on this 2-core machine.
 //!
 //! Each sample is one run of the search (to a gap of 1%, or for Hallway the whole 60 s),
 //! whose observer notes when each fraction was first reached: the search is deterministic,
@@ -29,7 +34,9 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use tandem_model::{DomainModel, Scenario};
 use tandem_pomdp::{Momdp, parse_pomdp};
-use tandem_solvers::{Budget, Convergence, SarsopStyleSearch, SearchConfig, Target, run};
+use tandem_solvers::{
+    Budget, Convergence, SarsopStyleSearch, SearchConfig, Target, UpperBound, run,
+};
 
 /// Every run stops after this long.
 const LIMIT: Duration = Duration::from_secs(60);
@@ -168,17 +175,43 @@ impl Runs {
     }
 }
 
-/// The cases of the `gap` group: every shared file with a discount below 1, then the domain.
-fn cases() -> Vec<(String, Source)> {
-    let mut out: Vec<(String, Source)> = tandem_testkit::REFERENCES
-        .iter()
-        .filter(|r| r.discount < 1.0)
-        .filter_map(|r| shared(r.file).map(|m| (r.file.to_string(), Source::Ready(m))))
-        .collect();
-    out.push(("paper".into(), Source::Ready(Arc::new(domain("paper")))));
-    out.push(("paper+build".into(), Source::Build("paper")));
-    for name in ["grid-8", "grid-10"] {
-        out.push((name.into(), Source::Ready(Arc::new(domain(name)))));
+/// Whether the long cases run (`TANDEM_SEARCH_BENCH=long`).
+fn long() -> bool {
+    std::env::var("TANDEM_SEARCH_BENCH").is_ok_and(|v| v == "long")
+}
+
+/// The cases of the `gap` group: every shared file with a discount below 1, then the domain,
+/// each with its upper bound; Hallway (with both) and the large grids only when [`long`].
+fn cases() -> Vec<(String, Source, UpperBound)> {
+    let long = long();
+    let mut out: Vec<(String, Source, UpperBound)> = Vec::new();
+    for r in tandem_testkit::REFERENCES.iter().filter(|r| r.discount < 1.0) {
+        let hallway = r.file == "Hallway.pomdp";
+        if hallway && !long {
+            continue;
+        }
+        let Some(m) = shared(r.file) else { continue };
+        if hallway {
+            for upper in [UpperBound::Sawtooth, UpperBound::Lp] {
+                let name = format!("{}-{upper}", r.file);
+                out.push((name, Source::Ready(Arc::clone(&m)), upper));
+            }
+        } else {
+            out.push((r.file.to_string(), Source::Ready(m), UpperBound::default()));
+        }
+    }
+    let paper = Source::Ready(Arc::new(domain("paper")));
+    out.push(("paper".into(), paper, UpperBound::default()));
+    out.push((
+        "paper+build".into(),
+        Source::Build("paper"),
+        UpperBound::default(),
+    ));
+    if long {
+        for name in ["grid-8", "grid-10"] {
+            let m = Source::Ready(Arc::new(domain(name)));
+            out.push((name.into(), m, UpperBound::default()));
+        }
     }
     out
 }
@@ -231,9 +264,12 @@ fn gap(c: &mut Criterion) {
     let runs = Runs::default();
     let mut group = c.benchmark_group("gap");
     configure(&mut group);
-    let config = SearchConfig::default();
-    for (name, source) in cases() {
-        let whole = name == "Hallway.pomdp";
+    for (name, source, upper) in cases() {
+        let whole = name.starts_with("Hallway.pomdp");
+        let config = SearchConfig {
+            upper,
+            ..SearchConfig::default()
+        };
         let make = || measure(&source, &config, whole);
         for (i, f) in FRACTIONS.iter().enumerate() {
             replay(

@@ -28,10 +28,15 @@
 //! contraction it is then within `γ r / (1 - γ)` of its fixed point, however it started. The
 //! tolerance is [`START_EXACT`] of the value scale `max |R| / (1 - γ)` on models of at most
 //! [`START_EXACT_TRANSITIONS`] transitions, where that costs milliseconds, and the search's
-//! `start_precision` of it above (on `paper`, 24 sweeps of the MDP instead of 45 at 1e-12). Beside
-//! the observed-part policy the blind table needs no precision to speak of (on `paper` it
-//! beats the policy at 120 of 36,156 states, by 0.7 on average), so there it stops at
-//! [`BLIND_BESIDE_POLICY`] times the tolerance.
+//! `start_precision` of it above (on `paper`, 24 sweeps of the MDP instead of 45 at 1e-12).
+//! On those large models the two lower tables stop sooner, since the trials lift the lower
+//! bound within a second where the upper bound barely moves: the observed-part policy at
+//! [`POLICY_COARSER`] times the tolerance (on `grid-10`, 99 sweeps instead of 126, finishing
+//! beside FIB's 23 instead of after them), and the blind table beside it, which needs no
+//! precision to speak of (on `paper` it beats the policy at 120 of 36,156 states, by 0.7 on
+//! average), at [`BLIND_BESIDE_POLICY`] times (on `grid-10`, 12 sweeps instead of 70). On
+//! `grid-10` the set-up takes 10.0 s instead of 15.5 s on this loaded 2-core machine, with
+//! the lower bound at b0 3.044 instead of 3.064 and the upper bound unchanged.
 
 use serde::{Deserialize, Serialize};
 use tandem_pomdp::{Momdp, first_best};
@@ -50,8 +55,13 @@ pub(crate) const START_EXACT: f64 = 1e-12;
 /// [`START_EXACT`].
 pub(crate) const START_EXACT_TRANSITIONS: usize = 1_000_000;
 
-/// How much coarser the blind table's tolerance is beside an observed-part policy.
-pub(crate) const BLIND_BESIDE_POLICY: f64 = 1e3;
+/// How much coarser the blind table's tolerance is beside an observed-part policy, on
+/// models above [`START_EXACT_TRANSITIONS`].
+pub(crate) const BLIND_BESIDE_POLICY: f64 = 1e5;
+
+/// How much coarser the observed-part policy's tolerance is on models above
+/// [`START_EXACT_TRANSITIONS`].
+pub(crate) const POLICY_COARSER: f64 = 10.0;
 
 /// How many sweeps each starting table took.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -181,8 +191,8 @@ impl Tables<'_> {
         .0
     }
 
-    /// The values of following `actions` (one per x) forever, from below.
-    fn policy(&self, actions: &[u32]) -> (Vec<f64>, u64) {
+    /// The values of following `actions` (one per x) forever, from below, to `tolerance`.
+    fn policy(&self, actions: &[u32], tolerance: f64) -> (Vec<f64>, u64) {
         let (model, mdp, fixed) = (self.model, &self.mdp, &self.fixed);
         let action: Vec<u32> = (0..model.num_states())
             .map(|s| actions[model.observed_of(s)])
@@ -196,7 +206,7 @@ impl Tables<'_> {
                 self.forever(if fixed[s] { model.reward(s, a) } else { low })
             })
             .collect();
-        let (sweeps, _) = self.iterate(&mut v, self.tolerance, |v, s, _: &mut ()| {
+        let (sweeps, _) = self.iterate(&mut v, tolerance, |v, s, _: &mut ()| {
             if fixed[s] {
                 v[s]
             } else {
@@ -276,8 +286,14 @@ pub(crate) fn search_start(model: &Momdp, precision: f64, budget: &Budget) -> St
         tolerance: relative * model.value_bound().max(1.0),
         budget,
     };
-    let blind_tolerance = if observed_policy && relative > START_EXACT {
+    let coarse = relative > START_EXACT;
+    let blind_tolerance = if observed_policy && coarse {
         tables.tolerance * BLIND_BESIDE_POLICY
+    } else {
+        tables.tolerance
+    };
+    let policy_tolerance = if coarse {
+        tables.tolerance * POLICY_COARSER
     } else {
         tables.tolerance
     };
@@ -292,7 +308,7 @@ pub(crate) fn search_start(model: &Momdp, precision: f64, budget: &Budget) -> St
             let actions = observed_policy.then(|| best_on_average(model, &fib));
             let (fib_sweeps, policy) = rayon::join(
                 || tables.fib(&mut fib),
-                || actions.map(|actions| (tables.policy(&actions), actions)),
+                || actions.map(|actions| (tables.policy(&actions, policy_tolerance), actions)),
             );
             let sweeps = StartSweeps {
                 mdp,
