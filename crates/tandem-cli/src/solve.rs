@@ -137,6 +137,12 @@ pub fn spec_from_flags(args: &SolverArgs, flags: &RunFlags) -> Result<SolverSpec
             _ => return Err(not_for("--points", "pbvi and perseus", name)),
         }
     }
+    if let Some(upper) = args.upper {
+        match &mut spec.solver {
+            SolverKind::Sarsop(c) => c.upper = upper,
+            _ => return Err(not_for("--upper", "sarsop", name)),
+        }
+    }
     if let Some(c) = args.exploration
         && !(c.is_finite() && c >= 0.0)
     {

@@ -66,6 +66,7 @@ mod search;
 pub use bounds::blind::BlindBound;
 pub use bounds::fib::FastInformedBound;
 pub use bounds::sawtooth::Sawtooth;
+pub use bounds::start::StartSweeps;
 pub use catalog::{
     ONLINE_DEFAULT_SIMULATIONS, OnlineSettings, PomcpSettings, Problem, Solved, SolvedPolicy,
     SolverKind, SolverSpec, UnknownSolver, solve, solve_online,
@@ -97,4 +98,4 @@ pub use online::pomcp::{
 };
 pub use point_based::pbvi::{Expansion, Pbvi, PbviConfig};
 pub use point_based::perseus::{Perseus, PerseusConfig};
-pub use search::{SarsopStyleSearch, SearchConfig, SearchStats};
+pub use search::{SarsopStyleSearch, SearchConfig, SearchStats, UnknownUpperBound, UpperBound};

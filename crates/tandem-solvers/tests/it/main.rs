@@ -13,4 +13,6 @@ mod pomcp;
 mod properties;
 mod qmdp;
 mod search;
+mod start_bounds;
+mod upper_bounds;
 mod value_iteration;
