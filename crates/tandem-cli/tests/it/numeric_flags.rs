@@ -55,6 +55,7 @@ fn kind(arg: &Arg) -> Kind {
         TypeId::of::<ProgressMode>(),
         TypeId::of::<tandem_cli::cli::RolloutArg>(),
         TypeId::of::<tandem_cli::cli::BaselineArg>(),
+        TypeId::of::<tandem_solvers::UpperBound>(),
     ]) {
         Kind::Other
     } else {
