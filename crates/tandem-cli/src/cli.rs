@@ -275,7 +275,7 @@ pub struct SolverArgs {
     /// rollouts) or uniform (sampled rewards, random rollouts) [default: model].
     #[arg(long, value_name = "KIND", value_enum, hide_possible_values = true)]
     pub rollout: Option<RolloutArg>,
-    /// The UCB1 exploration constant; pomcp: absolute [default: (max R - min R) / 4 of the
+    /// The UCB1 exploration constant; pomcp: absolute [default: (max R - min R) / 10 of the
     /// model]; online: relative to max R - min R [default: 0.1].
     #[arg(long, value_name = "C", allow_negative_numbers = true)]
     pub exploration: Option<f64>,

@@ -1,48 +1,28 @@
 //! POMCP planning online in the simulator on Tiger: with enough simulations it beats
 //! listening forever, it opens a door only after hearing the tiger more on one side (and
 //! then the other door), a fixed seed gives the same episodes, and with its defaults, at
-//! 1,000 simulations a step, it comes within 20% of the optimal return over 20 steps
-//! (`cargo xtask compare-online` measures 88% on 10,000 episodes).
+//! 1,000 simulations a step, it comes within 10% of the optimal return over 20 steps
+//! (`cargo xtask compare-online` measures 94.6% on 10,000 episodes).
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
-use tandem_pomdp::{Belief, Momdp, Policy, parse_pomdp};
+use tandem_pomdp::{Belief, Momdp, Policy};
 use tandem_sim::{BatchConfig, ModelWorld, Trace, run_batch, run_episode};
 use tandem_solvers::{
     Budget, PomcpConfig, PomcpPolicy, PomcpSettings, Problem, Rollout, SolverKind, SolverSpec,
     solve,
 };
 
-/// Tiger (Kaelbling, Littman & Cassandra 1998), as pomdp-solve ships it.
-const TIGER: &str = "
-discount: 0.95
-values: reward
-states: tiger-left tiger-right
-actions: listen open-left open-right
-observations: tiger-left tiger-right
-start: 0.5 0.5
-T: listen identity
-T: open-left uniform
-T: open-right uniform
-O: listen 0.85 0.15 0.15 0.85
-O: open-left uniform
-O: open-right uniform
-R: listen : * : * : * -1
-R: open-left : tiger-left : * : * -100
-R: open-left : tiger-right : * : * 10
-R: open-right : tiger-left : * : * 10
-R: open-right : tiger-right : * : * -100
-";
-
 const EPISODES: u64 = 8;
 const HORIZON: u32 = 15;
 const SEED: u64 = 2010;
 
+/// Tiger, as tandem-testkit writes it (the uniform start of pomdp-solve's `tiger.95.POMDP`).
 fn tiger() -> Arc<Momdp> {
-    Arc::new(parse_pomdp(TIGER).unwrap())
+    Arc::new(tandem_testkit::tiger())
 }
 
 /// POMCP as the paper has it, with 20 000 simulations per decision and rollouts of 3
@@ -185,6 +165,43 @@ fn tiger_value(steps: u32, d: i32, optimal: bool) -> f64 {
     go(steps, d, optimal, &mut HashMap::new())
 }
 
+/// Tiger's value over `steps` steps from the uniform belief of the stationary randomised
+/// policy that takes action a with probability `policy(d)[a]` after `d` net hears on the
+/// left (0 listen, 1 open-left, 2 open-right), by the same dynamic programming.
+fn tiger_value_of(steps: u32, policy: &dyn Fn(i32) -> [f64; 3]) -> f64 {
+    fn go(
+        t: u32,
+        d: i32,
+        policy: &dyn Fn(i32) -> [f64; 3],
+        memo: &mut HashMap<(u32, i32), f64>,
+    ) -> f64 {
+        if t == 0 {
+            return 0.0;
+        }
+        if let Some(&v) = memo.get(&(t, d)) {
+            return v;
+        }
+        let (a, b) = (0.85f64.powi(d.abs()), 0.15f64.powi(d.abs()));
+        let left = if d >= 0 { a / (a + b) } else { b / (a + b) };
+        let hear_left = 0.85 * left + 0.15 * (1.0 - left);
+        let p = policy(d);
+        let mut v = 0.0;
+        if p[0] > 0.0 {
+            let next = hear_left * go(t - 1, d + 1, policy, memo)
+                + (1.0 - hear_left) * go(t - 1, d - 1, policy, memo);
+            v += p[0] * (-1.0 + 0.95 * next);
+        }
+        if p[1] + p[2] > 0.0 {
+            let reset = 0.95 * go(t - 1, 0, policy, memo);
+            v += p[1] * (-100.0 * left + 10.0 * (1.0 - left) + reset);
+            v += p[2] * (10.0 * left - 100.0 * (1.0 - left) + reset);
+        }
+        memo.insert((t, d), v);
+        v
+    }
+    go(steps, 0, policy, &mut HashMap::new())
+}
+
 #[test]
 fn pomcp_with_its_defaults_acts_as_the_optimum_does_and_returns_near_its_value() {
     let optimum = tiger_value(20, 0, true);
@@ -234,18 +251,40 @@ fn pomcp_with_its_defaults_acts_as_the_optimum_does_and_returns_near_its_value()
         "opened after three times in {} of 80",
         opened[1]
     );
-    // Over 20 steps it comes near the optimum (cargo xtask compare-online measures it on
-    // 10,000 episodes: 10.49 ± 0.48, 88% of it), far above the paper's POMCP (-46.7 at
-    // 10,000 simulations).
+    // Over 20 steps it comes within 10% of the optimum. Its decisions depend only on the
+    // belief (and the decision's own random numbers), so it is a stationary randomised
+    // policy of d: its action frequencies over 40 seeds at every d it can reach, carried
+    // through the same dynamic programming, give its expected return without the spread of
+    // sampled episodes (cargo xtask compare-online measures 11.23 ± 0.51 on 10,000
+    // episodes, 94.6% of the optimum), far above the paper's POMCP (-46.7 at 10,000
+    // simulations).
+    let mut frequencies: HashMap<i32, [f64; 3]> = HashMap::new();
+    for d in -6..=6 {
+        let mut counts = [0.0; 3];
+        for seed in 0..40 {
+            let b = Belief::from_raw(0, vec![after(d), 1.0 - after(d)]);
+            counts[policy.action(&b, &mut ChaCha8Rng::seed_from_u64(1000 + seed))] += 1.0 / 40.0;
+        }
+        frequencies.insert(d, counts);
+    }
+    let expected = tiger_value_of(20, &|d| frequencies[&d.clamp(-6, 6)]);
+    assert!(
+        expected >= 0.9 * optimum,
+        "its expected return {expected} against the optimum {optimum}"
+    );
+    // Episodes in the simulator agree with that expectation.
     let config = BatchConfig {
         episodes: 400,
         seed: 20,
         horizon: 20,
     };
     let run = run_batch(|| ModelWorld::new(&model), policy, config, &|_| {}, None).unwrap();
-    let mean = run.summary.discounted_return.mean;
+    let s = &run.summary.discounted_return;
     assert!(
-        mean >= 0.8 * optimum,
-        "{mean} against the optimum {optimum}"
+        s.ci95[0] <= expected && expected <= s.ci95[1],
+        "the simulated mean {} [{}, {}] against the expected {expected}",
+        s.mean,
+        s.ci95[0],
+        s.ci95[1]
     );
 }

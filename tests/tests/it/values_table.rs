@@ -5,10 +5,11 @@
 //!
 //! Iterative solvers run to a fixed iteration cap or their own convergence, never to a time
 //! limit, and the online planners to a fixed number of simulations, so the table is the same
-//! on any machine. (The pomcp rows changed once since the table was recorded, with POMCP's
+//! on any machine. (The pomcp rows changed twice since the table was recorded, with POMCP's
 //! defaults: exact expected rewards at its nodes, the blind policy's values and actions in
 //! its rollouts and a quarter of the reward range as its exploration constant, in place of
-//! sampled rewards, uniform random rollouts and the whole range.)
+//! sampled rewards, uniform random rollouts and the whole range; then a tenth of the range.
+//! The sarsop rows changed with the search's starting bounds of issue 18.)
 
 use std::collections::BTreeMap;
 use std::sync::Arc;

@@ -43,8 +43,8 @@ fn a_seed_fixes_the_plan_and_the_root_counts_every_simulation() {
 fn the_solve_step_plans_at_b0_with_its_seed() {
     let model = Arc::new(tiger());
     let config = PomcpConfig::for_model(&model, 500);
-    // A quarter of the reward range, 10 - (-100).
-    assert_eq!(config.exploration, 27.5);
+    // A tenth of the reward range, 10 - (-100).
+    assert_eq!(config.exploration, 11.0);
     assert_eq!(config.max_depth, 90);
     let mut settings = PomcpSettings::new(500);
     settings.seed = 3;
