@@ -175,7 +175,8 @@ def test_the_gil_is_released_while_solving(paper):
     t.start()
     try:
         start = time.monotonic()
-        tandem.solve(paper, "belief-mdp", resolution=2)
+        # Resolution 4 takes about 0.8 s here (resolution 2, 0.16 s, was too short to see).
+        tandem.solve(paper, "belief-mdp", resolution=4)
         elapsed = time.monotonic() - start
     finally:
         done.set()
