@@ -221,10 +221,7 @@ impl World for DomainWorld<'_> {
 
     fn step(&mut self, action: usize, rng: &mut ChaCha8Rng) -> Result<Outcome, SimError> {
         let d = self.domain.domain();
-        let g = self.human.intention();
-        let a_h = self.human.act(d, self.x, rng);
-        let (next, events) = d.resolve(self.x, g, Action::from_index(action), a_h);
-        self.human.observe(d, next, rng);
+        let (next, outcome) = domain_step(d, &mut *self.human, self.x, action, rng);
         self.x = next;
         let observed = self
             .domain
@@ -233,11 +230,7 @@ impl World for DomainWorld<'_> {
             .ok_or(SimError::OutsideModel)?;
         Ok(Outcome {
             observed,
-            observation: 0,
-            reward: d.reward(events),
-            events,
-            human_action: Some(a_h),
-            done: d.is_terminal(next),
+            ..outcome
         })
     }
 
@@ -278,34 +271,11 @@ impl World for DomainWorld<'_> {
     }
 
     fn marginals(&self, belief: &Belief) -> Option<Marginals> {
-        let d = self.domain.domain();
-        if d.num_types() < 2 {
-            return None;
-        }
-        let k = d.objects();
-        let mut types = vec![0.0; d.num_types()];
-        let mut intentions = vec![0.0; k + 1];
-        for ((t, g), &p) in self
-            .domain
-            .space()
-            .hidden(belief.observed())
-            .zip(belief.probs())
-        {
-            types[t] += p;
-            intentions[g.label(k)] += p;
-        }
-        Some(Marginals {
-            types: types
-                .into_iter()
-                .enumerate()
-                .map(|(t, p)| (d.human_type(t).name.clone(), p))
-                .collect(),
-            intentions: intentions
-                .into_iter()
-                .enumerate()
-                .map(|(l, p)| (Intention::from_label(l, k).name(), p))
-                .collect(),
-        })
+        let hidden = self.domain.space().hidden(belief.observed());
+        marginals(
+            self.domain.domain(),
+            hidden.zip(belief.probs().iter().copied()),
+        )
     }
 
     fn type_posterior(&self, belief: &Belief) -> Option<f64> {
@@ -469,18 +439,11 @@ impl World for GenerativeWorld<'_> {
 
     fn step(&mut self, action: usize, rng: &mut ChaCha8Rng) -> Result<Outcome, SimError> {
         let d = self.generative.domain();
-        let g = self.human.intention();
-        let a_h = self.human.act(d, self.x, rng);
-        let (next, events) = d.resolve(self.x, g, Action::from_index(action), a_h);
-        self.human.observe(d, next, rng);
+        let (next, outcome) = domain_step(d, &mut *self.human, self.x, action, rng);
         self.x = next;
         Ok(Outcome {
             observed: next.key() as usize,
-            observation: 0,
-            reward: d.reward(events),
-            events,
-            human_action: Some(a_h),
-            done: d.is_terminal(next),
+            ..outcome
         })
     }
 
@@ -571,30 +534,8 @@ impl World for GenerativeWorld<'_> {
 
     fn marginals(&self, belief: &Belief) -> Option<Marginals> {
         let g = self.generative;
-        let d = g.domain();
-        if d.num_types() < 2 {
-            return None;
-        }
-        let k = d.objects();
-        let mut types = vec![0.0; d.num_types()];
-        let mut intentions = vec![0.0; k + 1];
-        for (h, &p) in belief.probs().iter().enumerate() {
-            let (t, intention) = g.hidden_value(h);
-            types[t] += p;
-            intentions[intention.label(k)] += p;
-        }
-        Some(Marginals {
-            types: types
-                .into_iter()
-                .enumerate()
-                .map(|(t, p)| (d.human_type(t).name.clone(), p))
-                .collect(),
-            intentions: intentions
-                .into_iter()
-                .enumerate()
-                .map(|(l, p)| (Intention::from_label(l, k).name(), p))
-                .collect(),
-        })
+        let hidden = (0..belief.probs().len()).map(|h| g.hidden_value(h));
+        marginals(g.domain(), hidden.zip(belief.probs().iter().copied()))
     }
 
     fn type_posterior(&self, belief: &Belief) -> Option<f64> {
@@ -611,4 +552,59 @@ impl World for GenerativeWorld<'_> {
 /// The design's names of the events of a step.
 pub fn event_names(events: Events) -> Vec<&'static str> {
     events.iter().map(Event::name).collect()
+}
+
+/// The belief's marginals over the human's types and intentions, from its probability of
+/// every hidden value (type, intention); None with a single type.
+fn marginals(
+    d: &Domain,
+    hidden: impl Iterator<Item = ((usize, Intention), f64)>,
+) -> Option<Marginals> {
+    if d.num_types() < 2 {
+        return None;
+    }
+    let k = d.objects();
+    let mut types = vec![0.0; d.num_types()];
+    let mut intentions = vec![0.0; k + 1];
+    for ((t, intention), p) in hidden {
+        types[t] += p;
+        intentions[intention.label(k)] += p;
+    }
+    Some(Marginals {
+        types: types
+            .into_iter()
+            .enumerate()
+            .map(|(t, p)| (d.human_type(t).name.clone(), p))
+            .collect(),
+        intentions: intentions
+            .into_iter()
+            .enumerate()
+            .map(|(l, p)| (Intention::from_label(l, k).name(), p))
+            .collect(),
+    })
+}
+
+/// One step of the mission from `x`: the human acts, `resolve` applies both actions, the
+/// human sees the result. Returns x' and the outcome with x' not yet numbered (`observed`
+/// 0), which each world numbers its own way.
+fn domain_step(
+    d: &Domain,
+    human: &mut dyn Human,
+    x: Observed,
+    action: usize,
+    rng: &mut ChaCha8Rng,
+) -> (Observed, Outcome) {
+    let g = human.intention();
+    let a_h = human.act(d, x, rng);
+    let (next, events) = d.resolve(x, g, Action::from_index(action), a_h);
+    human.observe(d, next, rng);
+    let outcome = Outcome {
+        observed: 0,
+        observation: 0,
+        reward: d.reward(events),
+        events,
+        human_action: Some(a_h),
+        done: d.is_terminal(next),
+    };
+    (next, outcome)
 }

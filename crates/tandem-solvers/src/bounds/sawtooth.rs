@@ -117,20 +117,26 @@ impl PointSet {
             return best;
         }
         for &y in idx {
-            let bucket = &self.buckets[y as usize];
-            let begin = if first == 0 {
-                0
-            } else {
-                bucket.partition_point(|&k| (k as usize) < first)
-            };
-            for &k in &bucket[begin..] {
-                let k = k as usize;
+            for k in self.bucket_from(y, first) {
                 if skip != Some(k) && keep(k) {
                     self.consider(k, dense, &mut best);
                 }
             }
         }
         best
+    }
+
+    /// The points at positions `first` on in the bucket of hidden value `y` (the points
+    /// whose most likely value is y), in order.
+    #[inline]
+    fn bucket_from(&self, y: u32, first: usize) -> impl Iterator<Item = usize> + '_ {
+        let bucket = &self.buckets[y as usize];
+        let begin = if first == 0 {
+            0
+        } else {
+            bucket.partition_point(|&k| (k as usize) < first)
+        };
+        bucket[begin..].iter().map(|&k| k as usize)
     }
 
     /// Lowers `best` to point k's `offset · ratio(b)` if that is smaller (`dense` holds b).
@@ -345,14 +351,7 @@ impl Sawtooth {
         // A point's support lies within b's only if its most likely value does, so the
         // buckets of b's support hold every candidate, each once.
         for &y in idx {
-            let bucket = &set.buckets[y as usize];
-            let begin = if first == 0 {
-                0
-            } else {
-                bucket.partition_point(|&k| (k as usize) < first)
-            };
-            for &k in &bucket[begin..] {
-                let k = k as usize;
+            for k in set.bucket_from(y, first) {
                 if set.offset[k] < 0.0 {
                     let r = set.start[k]..set.start[k + 1];
                     if set.idx[r].iter().all(|&i| dense[i as usize] > 0.0) {
