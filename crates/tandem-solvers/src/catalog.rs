@@ -515,19 +515,18 @@ pub fn solve(
     model.check_value_scale()?;
     let c = &spec.convergence;
     let alpha = |o: Outcome<AlphaVectorPolicy>| (SolvedPolicy::AlphaVectors(o.policy), o.report);
+    // Value iteration's target is a residual (`check` refuses a gap): each closed part of
+    // the model stops being swept once its residual meets it.
+    let residual = c.target.value();
     let (policy, report) = match &spec.solver {
         SolverKind::ValueIteration { sweep } => {
-            let o = run(
-                ValueIteration::new(model, *sweep)?,
-                c,
-                budget,
-                started,
-                observer,
-            );
+            let vi = ValueIteration::new(model, *sweep)?.freezing_components(residual);
+            let o = run(vi, c, budget, started, observer);
             (SolvedPolicy::Mdp(o.policy), o.report)
         }
         SolverKind::Qmdp { sweep } => {
-            alpha(run(Qmdp::new(model, *sweep)?, c, budget, started, observer))
+            let qmdp = Qmdp::new(model, *sweep)?.freezing_components(residual);
+            alpha(run(qmdp, c, budget, started, observer))
         }
         SolverKind::Mmdp { sweep } => {
             let joint = problem
@@ -540,7 +539,8 @@ pub fn solve(
                          no joint-action model (a scenario has one; a plain POMDP has not)"
                             .into(),
                 })?;
-            let o = run(Mmdp::new(joint, *sweep)?, c, budget, started, observer);
+            let mmdp = Mmdp::new(joint, *sweep)?.freezing_components(residual);
+            let o = run(mmdp, c, budget, started, observer);
             (SolvedPolicy::JointAction(o.policy), o.report)
         }
         SolverKind::BeliefMdp(config) => {

@@ -124,7 +124,7 @@ fn figure_4_one_model_against_three_types() {
     };
     // Against the humans the single model is wrong about, the typed robot's mean return is
     // at least the single-model robot's (45.17 against 44.84 with closest-first, whose
-    // returns do not vary; 21.08 against 20.35 with random).
+    // returns do not vary; 21.07 against 20.35 with random).
     for human in ["closest-first", "random"] {
         let (one, typed) = (get("one model", human), get("three types", human));
         assert!(

@@ -39,6 +39,13 @@ impl<'m> Mmdp<'m> {
         })
     }
 
+    /// Stops sweeping each closed part of the model once its residual is at most
+    /// `residual` ([`ValueIteration::freezing_components`]).
+    pub fn freezing_components(mut self, residual: f64) -> Self {
+        self.vi = self.vi.freezing_components(residual);
+        self
+    }
+
     /// The current values V_mmdp(x).
     pub fn values(&self) -> &[f64] {
         self.vi.values()

@@ -28,6 +28,13 @@ impl<'m> Qmdp<'m> {
         })
     }
 
+    /// Stops sweeping each closed part of the model once its residual is at most
+    /// `residual` ([`ValueIteration::freezing_components`]).
+    pub fn freezing_components(mut self, residual: f64) -> Self {
+        self.vi = self.vi.freezing_components(residual);
+        self
+    }
+
     /// The current MDP values V(s).
     pub fn values(&self) -> &[f64] {
         self.vi.values()

@@ -42,6 +42,18 @@ impl<'m> ValueIteration<'m> {
         })
     }
 
+    /// Stops sweeping each closed part of the model (a set of states that no transition
+    /// leaves or enters, such as one human type of a typed scenario) once a sweep changes
+    /// none of its values by more than `residual`; the step's residual is then the largest
+    /// over the parts of their last sweep's residual. [`solve`](crate::solve) sets this to
+    /// its residual target. With one closed part (every single-type scenario) the sweeps
+    /// are exactly the plain ones. Costs one pass over the transitions, here.
+    pub fn freezing_components(mut self, residual: f64) -> Self {
+        self.table
+            .freeze_components(&MdpArrays::of_model(self.model), residual);
+        self
+    }
+
     /// The current values V(s).
     pub fn values(&self) -> &[f64] {
         self.table.values()
