@@ -54,7 +54,7 @@ fn main() {
     let st = search.stats().start;
     println!(
         "set-up {:.3} s: bounds at b0 [{lo:.6}, {up:.6}] after {} sweeps of the MDP, {} of FIB, {} \
-         blind, {} of the observed-part policy",
+         blind, {} of the observed-part policies",
         started.elapsed().as_secs_f64(),
         st.mdp,
         st.fib,

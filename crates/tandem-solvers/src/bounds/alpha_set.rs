@@ -210,19 +210,21 @@ impl VectorSet {
     }
 }
 
-/// The lower bound: the starting vectors everywhere (the blind ones, and where given an
-/// observed-part policy's), and sets of their own where vectors were added.
+/// The lower bound: the starting vectors everywhere (the blind ones, and where given the
+/// observed-part policies'), and sets of their own where vectors were added.
 #[derive(Clone, Debug)]
 pub(crate) struct AlphaSet {
     /// The starting vectors of every x: one per action (the blind ones, numbered by their
-    /// action), then the observed-part policy's, if any (numbered `actions`).
+    /// action), then the observed-part policies', if any (numbered from `n_a` on).
     seeds: usize,
+    n_a: usize,
     n_s: usize,
     discount: f64,
     observed_start: Vec<usize>,
     /// Starting vector k's value in state s at `k * states + s` (shared by copies).
     blind: Arc<[f64]>,
-    /// The observed-part policy's action at each x, when it is a starting vector.
+    /// The observed-part policies' actions, policy p's at x at `p * observed parts + x`,
+    /// when there are any.
     policy: Option<Arc<[u32]>>,
     /// For each x, the starting vector with the best value at the uniform belief.
     blind_default: Arc<[u32]>,
@@ -239,27 +241,32 @@ impl AlphaSet {
 
     /// The blind bound from a table indexed `s * actions + a`.
     pub fn new(model: &Momdp, table: &[f64]) -> Self {
-        Self::starting_from(model, table, None)
+        Self::starting_from(model, table, &[])
     }
 
-    /// The blind bound from a table indexed `s * actions + a`, and the vector of an
-    /// observed-part policy (`actions` per x, `values` per state) beside the blind ones.
-    pub fn with_policy(model: &Momdp, table: &[f64], actions: &[u32], values: &[f64]) -> Self {
-        Self::starting_from(model, table, Some((actions, values)))
+    /// The blind bound from a table indexed `s * actions + a`, and the vectors of
+    /// observed-part policies (`actions` per x, `values` per state) beside the blind ones,
+    /// numbered after them in the order given.
+    pub fn with_policies(model: &Momdp, table: &[f64], policies: &[(&[u32], &[f64])]) -> Self {
+        Self::starting_from(model, table, policies)
     }
 
-    fn starting_from(model: &Momdp, table: &[f64], policy: Option<(&[u32], &[f64])>) -> Self {
+    fn starting_from(model: &Momdp, table: &[f64], policies: &[(&[u32], &[f64])]) -> Self {
         let (n_s, n_a) = (model.num_states(), model.num_actions());
-        let seeds = n_a + usize::from(policy.is_some());
+        let seeds = n_a + policies.len();
         let mut blind = vec![0.0; n_s * seeds];
         for s in 0..n_s {
             for a in 0..n_a {
                 blind[a * n_s + s] = table[s * n_a + a];
             }
         }
-        if let Some((_, values)) = policy {
-            blind[n_a * n_s..].copy_from_slice(values);
+        for (k, (_, values)) in policies.iter().enumerate() {
+            blind[(n_a + k) * n_s..(n_a + k + 1) * n_s].copy_from_slice(values);
         }
+        let policy_actions: Vec<u32> = policies
+            .iter()
+            .flat_map(|(actions, _)| actions.iter().copied())
+            .collect();
         let blind_default: Vec<u32> = (0..model.num_observed())
             .map(|x| {
                 let r = model.states_of(x);
@@ -271,11 +278,12 @@ impl AlphaSet {
             .collect();
         AlphaSet {
             seeds,
+            n_a,
             n_s,
             discount: model.discount(),
             observed_start: model.observed_starts().to_vec(),
             blind: blind.into(),
-            policy: policy.map(|(actions, _)| actions.into()),
+            policy: (!policies.is_empty()).then(|| policy_actions.into()),
             blind_default: blind_default.into(),
             slot: vec![NO_SET; model.num_observed()],
             sets: Vec::new(),
@@ -286,6 +294,7 @@ impl AlphaSet {
     pub fn blind_only(&self) -> AlphaSet {
         AlphaSet {
             seeds: self.seeds,
+            n_a: self.n_a,
             n_s: self.n_s,
             discount: self.discount,
             observed_start: self.observed_start.clone(),
@@ -301,7 +310,9 @@ impl AlphaSet {
     #[inline]
     fn seed_action(&self, x: usize, k: usize) -> usize {
         match &self.policy {
-            Some(actions) if k + 1 == self.seeds => actions[x] as usize,
+            Some(actions) if k >= self.n_a => {
+                actions[(k - self.n_a) * self.slot.len() + x] as usize
+            }
             _ => k,
         }
     }

@@ -8,12 +8,18 @@
 //!   downwards, `Q ← min(Q, FIB(Q))`. Since `Q_MDP ≥ Q_FIB ≥` the optimum and FIB's operator
 //!   is monotone, every iterate lies above FIB's fixed point: the table is, entry by entry,
 //!   the better of QMDP and FIB so far.
-//! - **Lower.** Where the model has several observed parts, the value of one policy of the
-//!   observed part (at each x the action QMDP finds best on average over x's hidden values),
-//!   from below: a plan the robot can follow whatever the hidden part, so its values are a
-//!   lower-bound vector at each x, far above the blind ones on the domain (on `paper`, 17.1
-//!   against 9.5 at b0). And the best blind policy's values, `V_a ← max(V_a, R_a + γ T_a V_a)`
-//!   from `min_s R(s, a) / (1 - γ)`.
+//! - **Lower.** Where the model has several observed parts, the values of policies of the
+//!   observed part, from below: for each position i of a hidden value (up to
+//!   [`MAX_POSITION_POLICIES`]), at each x the action QMDP finds best for x's i-th hidden
+//!   value (on the domain, "act as if the human meant this object"; best on average over
+//!   x's hidden values where x has fewer), each distinct policy once. Each is a plan the
+//!   robot can follow whatever the hidden part, so its values are a lower-bound vector at
+//!   each x, and at a belief the best of them is taken: far above the blind vectors on the
+//!   domain, and above the one policy best on average over the hidden values that came
+//!   before them (the lower bound at b0 after the first trial: on `grid-10` 10.88 instead
+//!   of 3.05, on `paper` 27.90 instead of 18.01).
+//!   And the best blind policy's values, `V_a ← max(V_a, R_a + γ T_a V_a)` from
+//!   `min_s R(s, a) / (1 - γ)`.
 //!
 //! Each table is swept in place in decreasing state order ([`Pass::Ordered`]): states are
 //! numbered as a breadth-first search from the start finds them, so values flow mostly from
@@ -29,15 +35,18 @@
 //! tolerance is [`START_EXACT`] of the value scale `max |R| / (1 - γ)` on models of at most
 //! [`START_EXACT_TRANSITIONS`] transitions, where that costs milliseconds, and the search's
 //! `start_precision` of it above (on `paper`, 24 sweeps of the MDP instead of 45 at 1e-12).
-//! On those large models the two lower tables stop sooner, since the trials lift the lower
-//! bound within a second where the upper bound barely moves: the observed-part policy at
-//! [`POLICY_COARSER`] times the tolerance (on `grid-10`, 99 sweeps instead of 126, finishing
-//! beside FIB's 23 instead of after them), and the blind table beside it, which needs no
-//! precision to speak of (on `paper` it beats the policy at 120 of 36,156 states, by 0.7 on
-//! average), at [`BLIND_BESIDE_POLICY`] times (on `grid-10`, 12 sweeps instead of 70). On
-//! `grid-10` the set-up takes 10.0 s instead of 15.5 s on this loaded 2-core machine, with
-//! the lower bound at b0 3.044 instead of 3.064 and the upper bound unchanged.
+//! On those large models the lower tables stop much sooner, since the trials lift the lower
+//! bound within a second where the upper bound barely moves: the observed-part policies at
+//! [`POLICY_COARSER`] times the tolerance (a hundredth of the value scale: on `grid-10` 113
+//! sweeps over its four policies, beside FIB's 23, and the first trial 6.7 s into the solve;
+//! at a thousandth they took 207 sweeps and the first trial came at 8.5 s, at a tenth 56
+//! and 5.9 s, but on `paper` with three types a tenth left the lower bound at b0 after 5,000
+//! trials at 32.60 instead of 32.88; a policy that waits forever climbs from
+//! `min R / (1 - γ)` by only a factor γ a sweep, and is worth little anyway), and the blind
+//! table beside them, which needs no precision to speak of, at [`BLIND_BESIDE_POLICY`] times (on
+//! `grid-10`, 12 sweeps instead of 70).
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use tandem_pomdp::{Momdp, first_best};
 
@@ -55,13 +64,17 @@ pub(crate) const START_EXACT: f64 = 1e-12;
 /// [`START_EXACT`].
 pub(crate) const START_EXACT_TRANSITIONS: usize = 1_000_000;
 
-/// How much coarser the blind table's tolerance is beside an observed-part policy, on
+/// How much coarser the blind table's tolerance is beside observed-part policies, on
 /// models above [`START_EXACT_TRANSITIONS`].
 pub(crate) const BLIND_BESIDE_POLICY: f64 = 1e5;
 
-/// How much coarser the observed-part policy's tolerance is on models above
+/// How much coarser the observed-part policies' tolerance is on models above
 /// [`START_EXACT_TRANSITIONS`].
-pub(crate) const POLICY_COARSER: f64 = 10.0;
+pub(crate) const POLICY_COARSER: f64 = 1e4;
+
+/// The most observed-part policies the lower bound starts from (one per position of a
+/// hidden value, the first ones): each takes a value per state.
+pub(crate) const MAX_POSITION_POLICIES: usize = 16;
 
 /// How many sweeps each starting table took.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -72,7 +85,8 @@ pub struct StartSweeps {
     pub fib: u64,
     /// Sweeps of the blind policies' table.
     pub blind: u64,
-    /// Sweeps of the observed-part policy's values (0 when the model has one observed part).
+    /// Sweeps of the observed-part policies' values, added up over the policies (0 when
+    /// the model has one observed part).
     pub policy: u64,
 }
 
@@ -92,8 +106,9 @@ pub(crate) struct StartBounds {
     pub fib: Vec<f64>,
     /// A lower bound on the blind policies' values (`s * actions + a`).
     pub blind: Vec<f64>,
-    /// The observed-part policy, where the model has more than one observed part.
-    pub policy: Option<ObservedPolicy>,
+    /// The observed-part policies, where the model has more than one observed part (else
+    /// none).
+    pub policies: Vec<ObservedPolicy>,
     /// The sweeps each table took.
     pub sweeps: StartSweeps,
 }
@@ -267,6 +282,37 @@ fn best_on_average(model: &Momdp, q: &[f64]) -> Vec<u32> {
         .collect()
 }
 
+/// The observed-part policies whose values start the lower bound: for each position i of a
+/// hidden value (the first [`MAX_POSITION_POLICIES`]), at each x the action `q` finds best
+/// for x's i-th hidden value, or best on average where x has fewer; each listed once.
+fn position_policies(model: &Momdp, q: &[f64]) -> Vec<Vec<u32>> {
+    let n_a = model.num_actions();
+    let average = best_on_average(model, q);
+    let positions = (0..model.num_observed())
+        .map(|x| model.hidden_len(x))
+        .max()
+        .unwrap_or(0)
+        .min(MAX_POSITION_POLICIES);
+    let mut policies: Vec<Vec<u32>> = Vec::with_capacity(positions);
+    for i in 0..positions {
+        let actions: Vec<u32> = (0..model.num_observed())
+            .map(|x| {
+                let states = model.states_of(x);
+                if i < states.len() {
+                    let s = states.start + i;
+                    first_best(&q[s * n_a..(s + 1) * n_a]).unwrap_or(0) as u32
+                } else {
+                    average[x]
+                }
+            })
+            .collect();
+        if !policies.contains(&actions) {
+            policies.push(actions);
+        }
+    }
+    policies
+}
+
 /// The starting bounds of `model`, each table iterated to the tolerance the module
 /// documentation describes (`precision` of the value scale on large models) or until
 /// `budget` says stop (after its first sweep; each is a bound after every sweep).
@@ -297,7 +343,7 @@ pub(crate) fn search_start(model: &Momdp, precision: f64, budget: &Budget) -> St
     } else {
         tables.tolerance
     };
-    let ((fib, policy, mut sweeps), (blind, blind_sweeps)) = rayon::join(
+    let ((fib, policies, mut sweeps), (blind, blind_sweeps)) = rayon::join(
         || {
             let (v, mdp) = tables.mdp_values();
             let mut fib = vec![0.0; model.num_states() * n_a];
@@ -305,19 +351,32 @@ pub(crate) fn search_start(model: &Momdp, precision: f64, budget: &Budget) -> St
                 *q = tables.mdp.q(r / n_a, r % n_a, &v);
             }
             drop(v);
-            let actions = observed_policy.then(|| best_on_average(model, &fib));
-            let (fib_sweeps, policy) = rayon::join(
+            let candidates = if observed_policy {
+                position_policies(model, &fib)
+            } else {
+                Vec::new()
+            };
+            // Each policy is its own task, so the results do not depend on the threads.
+            let (fib_sweeps, evaluated) = rayon::join(
                 || tables.fib(&mut fib),
-                || actions.map(|actions| (tables.policy(&actions, policy_tolerance), actions)),
+                || {
+                    candidates
+                        .into_par_iter()
+                        .map(|actions| (tables.policy(&actions, policy_tolerance), actions))
+                        .collect::<Vec<_>>()
+                },
             );
             let sweeps = StartSweeps {
                 mdp,
                 fib: fib_sweeps,
-                policy: policy.as_ref().map_or(0, |((_, n), _)| *n),
+                policy: evaluated.iter().map(|((_, n), _)| *n).sum(),
                 blind: 0,
             };
-            let policy = policy.map(|((values, _), actions)| ObservedPolicy { actions, values });
-            (fib, policy, sweeps)
+            let policies = evaluated
+                .into_iter()
+                .map(|((values, _), actions)| ObservedPolicy { actions, values })
+                .collect();
+            (fib, policies, sweeps)
         },
         || tables.blind(blind_tolerance),
     );
@@ -325,7 +384,7 @@ pub(crate) fn search_start(model: &Momdp, precision: f64, budget: &Budget) -> St
     StartBounds {
         fib,
         blind,
-        policy,
+        policies,
         sweeps,
     }
 }

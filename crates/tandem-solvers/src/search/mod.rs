@@ -265,12 +265,12 @@ impl<'m> SarsopStyleSearch<'m> {
         }
         let start = search_start(model, config.start_precision, budget);
         let upper = Sawtooth::from_q(model, &start.fib);
-        let lower = match &start.policy {
-            Some(policy) => {
-                AlphaSet::with_policy(model, &start.blind, &policy.actions, &policy.values)
-            }
-            None => AlphaSet::new(model, &start.blind),
-        };
+        let policies: Vec<(&[u32], &[f64])> = start
+            .policies
+            .iter()
+            .map(|p| (&p.actions[..], &p.values[..]))
+            .collect();
+        let lower = AlphaSet::with_policies(model, &start.blind, &policies);
         let fib = start.fib;
         let max_hidden = (0..model.num_observed())
             .map(|x| model.hidden_len(x))

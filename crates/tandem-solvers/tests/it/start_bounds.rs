@@ -1,5 +1,6 @@
 //! The search's starting bounds: on a model with several observed parts the observed-part
-//! policy's vector lifts the lower bound where the blind ones cannot (worked out by hand), the
+//! policies' vectors lift the lower bound where the blind ones and the policy best on average
+//! cannot (worked out by hand), the
 //! tables are bounds after any number of sweeps (checked against exact value iteration on
 //! tiny models), and on a model above a million transitions the coarser precision still
 //! brackets the converged bounds.
@@ -58,6 +59,45 @@ fn the_observed_part_policy_lifts_the_lower_bound_where_repeating_one_action_can
     let flat =
         SarsopStyleSearch::new(&tiger, SearchConfig::default(), &Budget::unlimited()).unwrap();
     assert_eq!(flat.stats().start.policy, 0);
+}
+
+/// x0 = {a, b} and x1 = {a', b'}, the hidden value kept from one to the other. Action 0
+/// walks from x0 to x1 (and stays in x1), earning 0; in x1 action 1 earns 1 a step if the
+/// hidden value is a' and -1 if b', action 2 the reverse; in x0 both stay and earn 0. The
+/// belief at x0 is sure of b: walking, then earning by action 2, is worth γ / (1 - γ) = 9.
+fn walk_then_guess() -> Momdp {
+    let mut b = PomdpBuilder::new(Names::Count(4), Names::Count(3), Names::Count(1), 0.9)
+        .observed_parts(Names::Count(2), vec![0, 2, 4]);
+    for s in 0..2 {
+        b.transition(s, 0, s + 2, 1.0);
+        b.transition(s, 1, s, 1.0).transition(s, 2, s, 1.0);
+    }
+    for s in 2..4 {
+        for a in 0..3 {
+            b.transition(s, a, s, 1.0);
+        }
+    }
+    b.reward(2, 1, 1.0).reward(3, 1, -1.0);
+    b.reward(2, 2, -1.0).reward(3, 2, 1.0);
+    b.initial(1, 1.0);
+    b.build().unwrap()
+}
+
+#[test]
+fn a_policy_for_each_position_of_the_hidden_value_starts_the_lower_bound() {
+    // Repeating one action earns 0 (walking) or stays in x0 (0). The one policy best on
+    // average over the hidden values walks in x0, and in x1 finds earning +1 and -1 tied
+    // with staying (0 on average), so it stays: 0 too. The policy of the second hidden
+    // position walks and then earns by action 2: 9 at b0, the optimum, which QMDP's upper
+    // bound also gives, so the search starts with its gap closed.
+    let model = walk_then_guess();
+    let search =
+        SarsopStyleSearch::new(&model, SearchConfig::default(), &Budget::unlimited()).unwrap();
+    let (lo, up) = search.bounds();
+    assert!(
+        (lo - 9.0).abs() < 1e-9 && (up - 9.0).abs() < 1e-9,
+        "[{lo}, {up}]"
+    );
 }
 
 /// A tiny random POMDP (seeded): `n_s` states, `n_a` actions, `n_z` observations, discount
