@@ -18,7 +18,7 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
-use tandem_pomdp::{Momdp, MomdpParts, Names, SparseRows};
+use tandem_pomdp::{Momdp, SparseRows};
 use tandem_solvers::{Budget, Solver, Sweep, ValueIteration};
 
 const STATES: usize = 500_000;
@@ -54,19 +54,7 @@ fn generated_model() -> Momdp {
             rewards.push((rng.next_u64() % 2001) as f64 / 100.0 - 10.0);
         }
     }
-    Momdp::from_parts(MomdpParts {
-        discount: 0.95,
-        states: Names::Count(STATES),
-        actions: Names::Count(ACTIONS),
-        observations: Names::Count(1),
-        observed: Names::Count(1),
-        observed_start: vec![0, STATES],
-        transitions,
-        observation_rows: SparseRows::new(),
-        rewards,
-        initial: vec![(0, 1.0)],
-    })
-    .expect("the generated model is valid")
+    tandem_testkit::flat_mdp(0.95, ACTIONS, transitions, rewards)
 }
 
 /// 100 000 states, 5 actions, 8 distinct successors per row drawn uniformly.

@@ -108,6 +108,21 @@ pub fn random_sparse(
             rewards.push((rng.next_u64() % 2000) as f64 / 100.0 - 10.0);
         }
     }
+    flat_mdp(discount, actions, transitions, rewards)
+}
+
+/// A flat, fully observed model (one observed part, one observation) from its rows: row
+/// `s * actions + a` of `transitions` and `rewards` is (s, a); initial state 0.
+///
+/// # Panics
+/// If the rows do not make a valid model.
+pub fn flat_mdp(
+    discount: f64,
+    actions: usize,
+    transitions: SparseRows,
+    rewards: Vec<f64>,
+) -> Momdp {
+    let states = rewards.len() / actions;
     Momdp::from_parts(MomdpParts {
         discount,
         states: Names::Count(states),

@@ -31,6 +31,18 @@ fn walk_then_earn() -> Momdp {
     b.build().unwrap()
 }
 
+/// The search on `model`, after checking that its starting bounds at b0 are both `value`.
+fn starting_closed_at(model: &Momdp, value: f64) -> SarsopStyleSearch<'_> {
+    let search =
+        SarsopStyleSearch::new(model, SearchConfig::default(), &Budget::unlimited()).unwrap();
+    let (lo, up) = search.bounds();
+    assert!(
+        (lo - value).abs() < 1e-9 && (up - value).abs() < 1e-9,
+        "[{lo}, {up}]"
+    );
+    search
+}
+
 #[test]
 fn the_observed_part_policy_lifts_the_lower_bound_where_repeating_one_action_cannot() {
     let model = walk_then_earn();
@@ -40,15 +52,9 @@ fn the_observed_part_policy_lifts_the_lower_bound_where_repeating_one_action_can
         "{}",
         blind.report.value_b0
     );
-    let search =
-        SarsopStyleSearch::new(&model, SearchConfig::default(), &Budget::unlimited()).unwrap();
     // The policy walks to x1 and earns there: 9 at b0, the optimum, which QMDP's upper bound
     // also gives; the search starts with its gap closed.
-    let (lo, up) = search.bounds();
-    assert!(
-        (lo - 9.0).abs() < 1e-9 && (up - 9.0).abs() < 1e-9,
-        "[{lo}, {up}]"
-    );
+    let search = starting_closed_at(&model, 9.0);
     let sweeps = search.stats().start;
     assert!(
         sweeps.policy > 0 && sweeps.mdp > 0 && sweeps.blind > 0,
@@ -90,14 +96,7 @@ fn a_policy_for_each_position_of_the_hidden_value_starts_the_lower_bound() {
     // with staying (0 on average), so it stays: 0 too. The policy of the second hidden
     // position walks and then earns by action 2: 9 at b0, the optimum, which QMDP's upper
     // bound also gives, so the search starts with its gap closed.
-    let model = walk_then_guess();
-    let search =
-        SarsopStyleSearch::new(&model, SearchConfig::default(), &Budget::unlimited()).unwrap();
-    let (lo, up) = search.bounds();
-    assert!(
-        (lo - 9.0).abs() < 1e-9 && (up - 9.0).abs() < 1e-9,
-        "[{lo}, {up}]"
-    );
+    starting_closed_at(&walk_then_guess(), 9.0);
 }
 
 /// A tiny random POMDP (seeded): `n_s` states, `n_a` actions, `n_z` observations, discount

@@ -10,13 +10,12 @@ use common::{
 };
 use std::time::Instant;
 
-use tandem_pomdp::{
-    Belief, JointMdp, Momdp, MomdpParts, Names, Policy, PomdpBuilder, SparseRows, parse_pomdp,
-};
+use tandem_pomdp::{Belief, JointMdp, Momdp, Names, Policy, PomdpBuilder, SparseRows, parse_pomdp};
 use tandem_solvers::{
     Budget, Convergence, Problem, SolverError, SolverSpec, Sweep, TerminationReason,
     ValueIteration, run, solve,
 };
+use tandem_testkit::flat_mdp;
 
 /// Solves `model` with `sweep` to 1e-10 and checks every value against `expected` to 1e-8.
 fn check_values(model: &Momdp, sweep: Sweep, expected: &[f64]) {
@@ -228,7 +227,6 @@ fn every_discounted_solver_refuses_discount_one_and_says_why() {
 /// each is a closed part of the result. Initial state: the first part's.
 fn side_by_side(parts: &[Momdp]) -> Momdp {
     let actions = parts[0].num_actions();
-    let states: usize = parts.iter().map(Momdp::num_states).sum();
     let mut transitions = SparseRows::new();
     let mut rewards = Vec::new();
     let mut offset = 0u32;
@@ -245,19 +243,7 @@ fn side_by_side(parts: &[Momdp]) -> Momdp {
         }
         offset += part.num_states() as u32;
     }
-    Momdp::from_parts(MomdpParts {
-        discount: parts[0].discount(),
-        states: Names::Count(states),
-        actions: Names::Count(actions),
-        observations: Names::Count(1),
-        observed: Names::Count(1),
-        observed_start: vec![0, states],
-        transitions,
-        observation_rows: SparseRows::new(),
-        rewards,
-        initial: vec![(0, 1.0)],
-    })
-    .unwrap()
+    flat_mdp(parts[0].discount(), actions, transitions, rewards)
 }
 
 /// `model` with every row made to stay where it is with probability `stay` (its other
@@ -286,20 +272,7 @@ fn waiting(model: &Momdp, stay: f64, scale: f64) -> Momdp {
             rewards.push(scale * model.reward(s, a));
         }
     }
-    let states = model.num_states();
-    Momdp::from_parts(MomdpParts {
-        discount: model.discount(),
-        states: Names::Count(states),
-        actions: Names::Count(model.num_actions()),
-        observations: Names::Count(1),
-        observed: Names::Count(1),
-        observed_start: vec![0, states],
-        transitions,
-        observation_rows: SparseRows::new(),
-        rewards,
-        initial: vec![(0, 1.0)],
-    })
-    .unwrap()
+    flat_mdp(model.discount(), model.num_actions(), transitions, rewards)
 }
 
 #[test]
