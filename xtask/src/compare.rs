@@ -13,7 +13,6 @@
 //! With a time budget the planner's results depend on the machine and its load (the test
 //! suite runs the same comparisons at fixed simulation counts, which are reproducible).
 
-use std::collections::HashMap;
 use std::sync::Arc;
 
 use serde::Serialize;
@@ -120,32 +119,6 @@ pub fn pomcp_on(generative: &Generative, simulations: u32, uniform: bool) -> Pom
     PomcpPolicy::on(model, config).expect("valid settings")
 }
 
-/// Tiger's optimal value over `steps` steps from its uniform belief, by dynamic
-/// programming over (steps left, net hears on the left), the beliefs Tiger can reach.
-pub fn tiger_optimum(steps: u32) -> f64 {
-    fn go(t: u32, d: i32, memo: &mut HashMap<(u32, i32), f64>) -> f64 {
-        if t == 0 {
-            return 0.0;
-        }
-        if let Some(&v) = memo.get(&(t, d)) {
-            return v;
-        }
-        let (a, b) = (0.85f64.powi(d.abs()), 0.15f64.powi(d.abs()));
-        let left = if d >= 0 { a / (a + b) } else { b / (a + b) };
-        let hear_left = 0.85 * left + 0.15 * (1.0 - left);
-        let listen = -1.0
-            + 0.95
-                * (hear_left * go(t - 1, d + 1, memo) + (1.0 - hear_left) * go(t - 1, d - 1, memo));
-        let reset = 0.95 * go(t - 1, 0, memo);
-        let open_left = -100.0 * left + 10.0 * (1.0 - left) + reset;
-        let open_right = 10.0 * left - 100.0 * (1.0 - left) + reset;
-        let v = listen.max(open_left).max(open_right);
-        memo.insert((t, d), v);
-        v
-    }
-    go(steps, 0, &mut HashMap::new())
-}
-
 /// POMCP with its defaults on Tiger (`tiger`: the parsed model) at `simulations` a step over
 /// `horizon` steps.
 pub fn pomcp_on_tiger(tiger: &Arc<Momdp>, simulations: u32, episodes: u64, horizon: u32) -> Entry {
@@ -178,26 +151,6 @@ pub fn pomcp_on_tiger(tiger: &Arc<Momdp>, simulations: u32, episodes: u64, horiz
         started,
     )
 }
-
-/// Tiger (Kaelbling, Littman & Cassandra 1998), as pomdp-solve ships it (`tiger.95.POMDP`).
-pub const TIGER: &str = "discount: 0.95
-values: reward
-states: tiger-left tiger-right
-actions: listen open-left open-right
-observations: tiger-left tiger-right
-start: 0.5 0.5
-T: listen identity
-T: open-left uniform
-T: open-right uniform
-O: listen 0.85 0.15 0.15 0.85
-O: open-left uniform
-O: open-right uniform
-R: listen : * : * : * -1
-R: open-left : tiger-left : * : * -100
-R: open-left : tiger-right : * : * 10
-R: open-right : tiger-left : * : * 10
-R: open-right : tiger-right : * : * -100
-";
 
 /// The greedy robot of a scenario.
 pub fn greedy_of(generative: &Generative) -> GreedyRobot {

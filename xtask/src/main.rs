@@ -317,10 +317,10 @@ fn compare_online(episodes: u64, millis: u64, big: u64) -> ExitCode {
         }
     }
     eprintln!("3. POMCP with its defaults on Tiger, 1000 simulations a step, over 20 steps");
-    let tiger = std::sync::Arc::new(tandem_pomdp::parse_pomdp(TIGER).expect("Tiger parses"));
+    let tiger = std::sync::Arc::new(tandem_testkit::tiger());
     let e = pomcp_on_tiger(&tiger, 1000, episodes.max(10_000), 20);
     report_line(&e);
-    let optimum = tiger_optimum(20);
+    let optimum = tandem_testkit::tiger_optimum(20);
     eprintln!(
         "  -> optimum over 20 steps {optimum:.3}; POMCP / optimum = {:.4}",
         e.discounted_return.mean / optimum

@@ -18,7 +18,7 @@
 //!
 //! The first 21 bytes are the same in every format version, so that a newer file is always
 //! recognised as such. The checksum ([`checksum`], tandem-pomdp's
-//! [`Checksum64`](tandem_pomdp::hash::Checksum64), the hash of model fingerprints too) changes
+//! [`Checksum64`], the hash of model fingerprints too) changes
 //! whenever any single 8-byte word of its input changes, so every single flipped byte is
 //! detected.
 //!

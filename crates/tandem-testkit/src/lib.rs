@@ -1,5 +1,6 @@
-//! What tandem's tests share, in every crate: Tiger and the other hand-written models, and
-//! the standard benchmark files with their published values.
+//! What tandem's tests share, in every crate: Tiger (with its values by dynamic
+//! programming) and the other hand-written models, and the standard benchmark files with
+//! their published values.
 //!
 //! The benchmark `.pomdp` problems live outside the repository, in `../shared/pomdp/` beside
 //! the clone (or wherever `TANDEM_SHARED_POMDP` points). Tests that need them call
@@ -11,6 +12,7 @@
 #[cfg(feature = "solvers")]
 pub mod solving;
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 
 use rand_chacha::ChaCha8Rng;
@@ -40,6 +42,61 @@ R: open-right : tiger-right : * : * -100
 /// Tiger, parsed.
 pub fn tiger() -> Momdp {
     parse_pomdp(TIGER).expect("Tiger parses")
+}
+
+/// Tiger's belief in the tiger on the left after `d` more hears on the left than on the
+/// right, from the uniform belief: 0.85^d / (0.85^d + 0.15^d), written for both signs of d.
+pub fn tiger_left(d: i32) -> f64 {
+    let (a, b) = (0.85f64.powi(d.abs()), 0.15f64.powi(d.abs()));
+    if d >= 0 { a / (a + b) } else { b / (a + b) }
+}
+
+/// Tiger's optimal value over `steps` steps from its uniform belief ([`tiger_value_of`]
+/// taking the best action at every belief).
+pub fn tiger_optimum(steps: u32) -> f64 {
+    tiger_dp(steps, &|_, q| q[0].max(q[1]).max(q[2]))
+}
+
+/// Tiger's value over `steps` steps from its uniform belief of the stationary randomised
+/// policy that takes action a (0 listen, 1 open-left, 2 open-right) with probability
+/// `policy(d)[a]` after `d` net hears on the left (a deterministic policy is a one-hot row).
+pub fn tiger_value_of(steps: u32, policy: &dyn Fn(i32) -> [f64; 3]) -> f64 {
+    tiger_dp(steps, &|d, q| {
+        let p = policy(d);
+        p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
+    })
+}
+
+/// Dynamic programming over (steps left, net hears on the left d), the beliefs Tiger can
+/// reach from the uniform one: `value(d, q)` turns the three actions' values q at d (each
+/// its reward plus the discounted value after it) into the belief's value.
+fn tiger_dp(steps: u32, value: &dyn Fn(i32, [f64; 3]) -> f64) -> f64 {
+    fn go(
+        t: u32,
+        d: i32,
+        value: &dyn Fn(i32, [f64; 3]) -> f64,
+        memo: &mut HashMap<(u32, i32), f64>,
+    ) -> f64 {
+        if t == 0 {
+            return 0.0;
+        }
+        if let Some(&v) = memo.get(&(t, d)) {
+            return v;
+        }
+        let left = tiger_left(d);
+        let hear_left = 0.85 * left + 0.15 * (1.0 - left);
+        let listen = -1.0
+            + 0.95
+                * (hear_left * go(t - 1, d + 1, value, memo)
+                    + (1.0 - hear_left) * go(t - 1, d - 1, value, memo));
+        let reset = 0.95 * go(t - 1, 0, value, memo);
+        let open_left = -100.0 * left + 10.0 * (1.0 - left) + reset;
+        let open_right = 10.0 * left - 100.0 * (1.0 - left) + reset;
+        let v = value(d, [listen, open_left, open_right]);
+        memo.insert((t, d), v);
+        v
+    }
+    go(steps, 0, value, &mut HashMap::new())
 }
 
 /// Tiger with another discount (a different model, for fingerprint checks).

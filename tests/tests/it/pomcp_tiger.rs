@@ -15,6 +15,7 @@ use tandem_solvers::{
     Budget, PomcpConfig, PomcpPolicy, PomcpSettings, Problem, Rollout, SolverKind, SolverSpec,
     solve,
 };
+use tandem_testkit::{tiger_left, tiger_optimum, tiger_value_of};
 
 const EPISODES: u64 = 8;
 const HORIZON: u32 = 15;
@@ -124,88 +125,15 @@ fn the_same_seed_gives_the_same_episodes() {
     assert!(first.iter().all(|e| e.len() == HORIZON as usize));
 }
 
-/// Tiger's value over `steps` steps from the belief after `d` net hears on the left, by
-/// dynamic programming over (steps left, d): the optimum when `optimal`, else the value of
-/// listening until |d| reaches 2.
-fn tiger_value(steps: u32, d: i32, optimal: bool) -> f64 {
-    fn go(t: u32, d: i32, optimal: bool, memo: &mut HashMap<(u32, i32), f64>) -> f64 {
-        if t == 0 {
-            return 0.0;
-        }
-        if let Some(&v) = memo.get(&(t, d)) {
-            return v;
-        }
-        let (l, r) = (0.85f64.powi(d.max(0)), 0.15f64.powi((-d).max(0)));
-        // b(left) = 0.85^d / (0.85^d + 0.15^d), written for both signs of d.
-        let left = if d >= 0 {
-            l / (l + 0.15f64.powi(d))
-        } else {
-            r / (r + 0.85f64.powi(-d))
-        };
-        let hear_left = 0.85 * left + 0.15 * (1.0 - left);
-        let listen = -1.0
-            + 0.95
-                * (hear_left * go(t - 1, d + 1, optimal, memo)
-                    + (1.0 - hear_left) * go(t - 1, d - 1, optimal, memo));
-        let reset = 0.95 * go(t - 1, 0, optimal, memo);
-        let open_left = -100.0 * left + 10.0 * (1.0 - left) + reset;
-        let open_right = 10.0 * left - 100.0 * (1.0 - left) + reset;
-        let v = if optimal {
-            listen.max(open_left).max(open_right)
-        } else if d >= 2 {
-            open_right
-        } else if d <= -2 {
-            open_left
-        } else {
-            listen
-        };
-        memo.insert((t, d), v);
-        v
-    }
-    go(steps, d, optimal, &mut HashMap::new())
-}
-
-/// Tiger's value over `steps` steps from the uniform belief of the stationary randomised
-/// policy that takes action a with probability `policy(d)[a]` after `d` net hears on the
-/// left (0 listen, 1 open-left, 2 open-right), by the same dynamic programming.
-fn tiger_value_of(steps: u32, policy: &dyn Fn(i32) -> [f64; 3]) -> f64 {
-    fn go(
-        t: u32,
-        d: i32,
-        policy: &dyn Fn(i32) -> [f64; 3],
-        memo: &mut HashMap<(u32, i32), f64>,
-    ) -> f64 {
-        if t == 0 {
-            return 0.0;
-        }
-        if let Some(&v) = memo.get(&(t, d)) {
-            return v;
-        }
-        let (a, b) = (0.85f64.powi(d.abs()), 0.15f64.powi(d.abs()));
-        let left = if d >= 0 { a / (a + b) } else { b / (a + b) };
-        let hear_left = 0.85 * left + 0.15 * (1.0 - left);
-        let p = policy(d);
-        let mut v = 0.0;
-        if p[0] > 0.0 {
-            let next = hear_left * go(t - 1, d + 1, policy, memo)
-                + (1.0 - hear_left) * go(t - 1, d - 1, policy, memo);
-            v += p[0] * (-1.0 + 0.95 * next);
-        }
-        if p[1] + p[2] > 0.0 {
-            let reset = 0.95 * go(t - 1, 0, policy, memo);
-            v += p[1] * (-100.0 * left + 10.0 * (1.0 - left) + reset);
-            v += p[2] * (10.0 * left - 100.0 * (1.0 - left) + reset);
-        }
-        memo.insert((t, d), v);
-        v
-    }
-    go(steps, 0, policy, &mut HashMap::new())
-}
-
 #[test]
 fn pomcp_with_its_defaults_acts_as_the_optimum_does_and_returns_near_its_value() {
-    let optimum = tiger_value(20, 0, true);
-    let listen_twice = tiger_value(20, 0, false);
+    let optimum = tiger_optimum(20);
+    // Listening until |d| reaches 2, then opening the other door.
+    let listen_twice = tiger_value_of(20, &|d| match d {
+        2.. => [0.0, 0.0, 1.0],
+        ..=-2 => [0.0, 1.0, 0.0],
+        _ => [1.0, 0.0, 0.0],
+    });
     // The optimum over 20 steps by hand-checkable dynamic programming, and the value there
     // of the stationary optimal policy.
     assert!((optimum - 11.8796).abs() < 1e-3, "{optimum}");
@@ -226,11 +154,10 @@ fn pomcp_with_its_defaults_acts_as_the_optimum_does_and_returns_near_its_value()
     // decisions and after three times in nearly all (after twice, opening and listening
     // once more are worth almost the same over an endless horizon, 25.1 and 24.4, so a
     // sampled search may do either).
-    let after = |d: i32| 0.85f64.powi(d) / (0.85f64.powi(d) + 0.15f64.powi(d));
     let mut opened = [0u32; 2];
     for seed in 0..40 {
         let act = |d: i32| {
-            let b = Belief::from_raw(0, vec![after(d), 1.0 - after(d)]);
+            let b = Belief::from_raw(0, vec![tiger_left(d), 1.0 - tiger_left(d)]);
             policy.action(&b, &mut ChaCha8Rng::seed_from_u64(seed))
         };
         for d in -1..=1 {
@@ -262,7 +189,7 @@ fn pomcp_with_its_defaults_acts_as_the_optimum_does_and_returns_near_its_value()
     for d in -6..=6 {
         let mut counts = [0.0; 3];
         for seed in 0..40 {
-            let b = Belief::from_raw(0, vec![after(d), 1.0 - after(d)]);
+            let b = Belief::from_raw(0, vec![tiger_left(d), 1.0 - tiger_left(d)]);
             counts[policy.action(&b, &mut ChaCha8Rng::seed_from_u64(1000 + seed))] += 1.0 / 40.0;
         }
         frequencies.insert(d, counts);

@@ -223,9 +223,9 @@ pub(crate) struct AlphaSet {
     observed_start: Vec<usize>,
     /// Starting vector k's value in state s at `k * states + s` (shared by copies).
     blind: Arc<[f64]>,
-    /// The observed-part policies' actions, policy p's at x at `p * observed parts + x`,
-    /// when there are any.
-    policy: Option<Arc<[u32]>>,
+    /// The observed-part policies' actions, policy p's at x at `p * observed parts + x`
+    /// (empty without policies).
+    policies: Arc<[u32]>,
     /// For each x, the starting vector with the best value at the uniform belief.
     blind_default: Arc<[u32]>,
     slot: Vec<u32>,
@@ -241,17 +241,13 @@ impl AlphaSet {
 
     /// The blind bound from a table indexed `s * actions + a`.
     pub fn new(model: &Momdp, table: &[f64]) -> Self {
-        Self::starting_from(model, table, &[])
+        Self::with_policies(model, table, &[])
     }
 
     /// The blind bound from a table indexed `s * actions + a`, and the vectors of
     /// observed-part policies (`actions` per x, `values` per state) beside the blind ones,
     /// numbered after them in the order given.
     pub fn with_policies(model: &Momdp, table: &[f64], policies: &[(&[u32], &[f64])]) -> Self {
-        Self::starting_from(model, table, policies)
-    }
-
-    fn starting_from(model: &Momdp, table: &[f64], policies: &[(&[u32], &[f64])]) -> Self {
         let (n_s, n_a) = (model.num_states(), model.num_actions());
         let seeds = n_a + policies.len();
         let mut blind = vec![0.0; n_s * seeds];
@@ -283,7 +279,7 @@ impl AlphaSet {
             discount: model.discount(),
             observed_start: model.observed_starts().to_vec(),
             blind: blind.into(),
-            policy: (!policies.is_empty()).then(|| policy_actions.into()),
+            policies: policy_actions.into(),
             blind_default: blind_default.into(),
             slot: vec![NO_SET; model.num_observed()],
             sets: Vec::new(),
@@ -299,7 +295,7 @@ impl AlphaSet {
             discount: self.discount,
             observed_start: self.observed_start.clone(),
             blind: Arc::clone(&self.blind),
-            policy: self.policy.clone(),
+            policies: self.policies.clone(),
             blind_default: Arc::clone(&self.blind_default),
             slot: vec![NO_SET; self.slot.len()],
             sets: Vec::new(),
@@ -309,11 +305,10 @@ impl AlphaSet {
     /// The action of starting vector `k` at x.
     #[inline]
     fn seed_action(&self, x: usize, k: usize) -> usize {
-        match &self.policy {
-            Some(actions) if k >= self.n_a => {
-                actions[(k - self.n_a) * self.slot.len() + x] as usize
-            }
-            _ => k,
+        if k < self.n_a {
+            k
+        } else {
+            self.policies[(k - self.n_a) * self.slot.len() + x] as usize
         }
     }
 

@@ -356,15 +356,21 @@ impl Components {
     }
 }
 
+/// Whether a component whose last residual is `residual` is frozen (a NaN never is).
+#[inline]
+fn converged(residual: f64, freeze_at: f64) -> bool {
+    residual <= freeze_at
+}
+
 /// A [`ValueTable`]'s components and which of them have converged.
 #[derive(Clone, Debug)]
 struct Split {
     components: Components,
     /// A component whose sweep changed no value by more than this is not swept again.
     freeze_at: f64,
-    /// Each component's residual in the last sweep that visited it.
+    /// Each component's residual in the last sweep that visited it (infinite before the
+    /// first); a component is frozen once it is at most `freeze_at`.
     residual: Vec<f64>,
-    frozen: Vec<bool>,
     /// T(s, a, s) of every row ([`MdpArrays::self_loops`]).
     stay: Vec<f64>,
 }
@@ -408,7 +414,6 @@ impl ValueTable {
             components,
             freeze_at: residual,
             residual: vec![f64::INFINITY; count],
-            frozen: vec![false; count],
             stay: mdp.self_loops(),
         });
     }
@@ -433,21 +438,22 @@ impl ValueTable {
             );
         };
         let of_state = &split.components.of_state;
-        let frozen = &split.frozen;
-        let stay = &split.stay;
-        let mut residual = vec![0.0f64; frozen.len()];
+        let (last, freeze_at) = (&split.residual, split.freeze_at);
+        let frozen = |c: u32| converged(last[c as usize], freeze_at);
+        let n_a = mdp.actions;
+        let backup =
+            |s: usize, v: &[f64]| mdp.backup_without_self_loop(s, v, &split.stay[s * n_a..][..n_a]);
+        let mut residual = vec![0.0f64; last.len()];
         match sweep {
             Sweep::GaussSeidel => {
                 let v = &mut self.values;
                 for (s, &c) in of_state.iter().enumerate() {
-                    if frozen[c as usize] {
-                        continue;
+                    if !frozen(c) {
+                        let new = backup(s, v);
+                        let r = &mut residual[c as usize];
+                        *r = r.max((new - v[s]).abs());
+                        v[s] = new;
                     }
-                    let a = mdp.actions;
-                    let new = mdp.backup_without_self_loop(s, v, &stay[s * a..(s + 1) * a]);
-                    let r = &mut residual[c as usize];
-                    *r = r.max((new - v[s]).abs());
-                    v[s] = new;
                 }
             }
             Sweep::Jacobi => {
@@ -456,11 +462,10 @@ impl ValueTable {
                     &mut self.next,
                     sweep,
                     |v, s, _: &mut ()| {
-                        if frozen[of_state[s] as usize] {
+                        if frozen(of_state[s]) {
                             v[s]
                         } else {
-                            let a = mdp.actions;
-                            mdp.backup_without_self_loop(s, v, &stay[s * a..(s + 1) * a])
+                            backup(s, v)
                         }
                     },
                 );
@@ -471,10 +476,9 @@ impl ValueTable {
                 }
             }
         }
-        for (c, r) in residual.into_iter().enumerate() {
-            if !split.frozen[c] {
-                split.residual[c] = r;
-                split.frozen[c] = r <= split.freeze_at;
+        for (last, r) in split.residual.iter_mut().zip(residual) {
+            if !converged(*last, split.freeze_at) {
+                *last = r;
             }
         }
         split.residual.iter().copied().fold(0.0, f64::max)

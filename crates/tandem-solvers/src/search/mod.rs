@@ -3,7 +3,9 @@
 //! mixed-observability model.
 //!
 //! - **Bounds.** The lower bound is a set of alpha vectors per observed part x (over x's hidden
-//!   values), starting from the best blind policy. The upper bound is the smaller of the fast
+//!   values), starting from the best blind policy and, where the model has several observed
+//!   parts, the values of one observed-part policy per position of a hidden value (see
+//!   `bounds/start.rs`). The upper bound is the smaller of the fast
 //!   informed bound and a sawtooth interpolation ([`Sawtooth`](crate::bounds::sawtooth::Sawtooth)) whose corners start at
 //!   FIB's `max_a Q(s, a)`; so it starts at FIB and never exceeds it. Both starting bounds are
 //!   iterated tightly and shifted by their convergence margin, so they are guaranteed bounds.
