@@ -7,9 +7,9 @@ use std::str::FromStr;
 use clap::builder::PossibleValuesParser;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use tandem_humans::HumanKind;
-use tandem_solvers::{SolverKind, UpperBound};
+use tandem_pomdp::parse_bytes;
+use tandem_solvers::{Rollout, SolverKind, Sweep, Target, UpperBound, parse_target_gap};
 
-use crate::load::parse_bytes;
 use crate::progress::ProgressMode;
 
 /// The sweep order of value iteration.
@@ -56,14 +56,9 @@ pub enum PolicyFormat {
 }
 
 /// The gap at b0 at which the heuristic search stops: absolute, or relative to the lower
-/// bound (written with a `%`).
+/// bound (written with a `%`), as the catalog's [`parse_target_gap`] reads it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum TargetGap {
-    /// `upper - lower` at most this.
-    Absolute(f64),
-    /// `(upper - lower) / |lower|` at most this fraction.
-    Relative(f64),
-}
+pub struct TargetGap(pub Target);
 
 /// A target gap that is not a non-negative number (with an optional `%`).
 #[derive(Clone, Debug, thiserror::Error)]
@@ -74,20 +69,27 @@ impl FromStr for TargetGap {
     type Err = BadGap;
 
     fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        let t = s.trim();
-        let (number, relative) = match t.strip_suffix('%') {
-            Some(n) => (n.trim(), true),
-            None => (t, false),
-        };
-        let v: f64 = number.parse().map_err(|_| BadGap(s.to_string()))?;
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(BadGap(s.to_string()));
+        parse_target_gap(s)
+            .map(TargetGap)
+            .map_err(|_| BadGap(s.to_string()))
+    }
+}
+
+impl From<SweepArg> for Sweep {
+    fn from(s: SweepArg) -> Sweep {
+        match s {
+            SweepArg::GaussSeidel => Sweep::GaussSeidel,
+            SweepArg::Jacobi => Sweep::Jacobi,
         }
-        Ok(if relative {
-            TargetGap::Relative(v / 100.0)
-        } else {
-            TargetGap::Absolute(v)
-        })
+    }
+}
+
+impl From<RolloutArg> for Rollout {
+    fn from(r: RolloutArg) -> Rollout {
+        match r {
+            RolloutArg::Model => Rollout::Model,
+            RolloutArg::Uniform => Rollout::Uniform,
+        }
     }
 }
 
@@ -157,7 +159,7 @@ pub enum Command {
     ExportPolicy(ExportPolicyArgs),
     /// Fit human types to recorded episodes (`simulate --traces`) and write them as a
     /// scenario's `[[human_types]]`.
-    Fit(crate::fit::FitArgs),
+    Fit(crate::commands::FitArgs),
 }
 
 /// Flags shared by the commands that build a model.
@@ -194,14 +196,10 @@ pub struct SolveArgs {
     #[arg(long, value_name = "M")]
     pub resolution: Option<u32>,
     /// Stop when the residual is at most this: the largest change of a value in a sweep (for
-    /// pbvi and perseus, at a belief point; for exact, anywhere on the belief simplex).
-    #[arg(
-        long,
-        value_name = "E",
-        default_value_t = 1e-6,
-        allow_negative_numbers = true
-    )]
-    pub epsilon: f64,
+    /// pbvi and perseus, at a belief point; for exact, anywhere on the belief simplex); every
+    /// solver but sarsop, which stops at --target-gap [default: 1e-6].
+    #[arg(long, value_name = "E", allow_negative_numbers = true)]
+    pub epsilon: Option<f64>,
     /// Stop after this many seconds with the best policy so far.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub time_limit: Option<f64>,

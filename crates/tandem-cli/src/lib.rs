@@ -10,13 +10,9 @@
 
 pub mod cli;
 mod commands;
-mod fit;
 mod flags;
-mod load;
-mod output;
 mod progress;
 mod render;
-mod solve;
 
 use std::any::TypeId;
 use std::process::ExitCode;
@@ -65,7 +61,9 @@ pub fn main() -> ExitCode {
     match commands::run(cli.command, interrupt) {
         Ok(code) => code,
         Err(e) => {
-            let usage = e.downcast_ref::<UsageError>().is_some();
+            let usage = e.downcast_ref::<UsageError>().is_some()
+                || e.downcast_ref::<tandem_io::Error>()
+                    .is_some_and(tandem_io::Error::is_usage);
             let interrupted = is_interrupt(&e);
             eprintln!("error: {}", chain(&e));
             ExitCode::from(match (usage, interrupted) {
@@ -106,15 +104,17 @@ pub fn command() -> clap::Command {
         .mut_subcommands(move |sub| sub.mut_args(hyphens))
 }
 
-/// Whether an error is a solver's refusal to go on after Ctrl-C (before it had a policy).
+/// Whether an error is a refusal to go on after Ctrl-C (before there was a result).
 pub(crate) fn is_interrupt(e: &anyhow::Error) -> bool {
-    matches!(
-        e.downcast_ref::<tandem_solvers::SolverError>(),
-        Some(tandem_solvers::SolverError::Stopped {
-            stop: tandem_solvers::Stop::Interrupted,
-            ..
-        })
-    )
+    e.downcast_ref::<tandem_io::Error>()
+        .is_some_and(|e| e.kind == tandem_io::ErrorKind::Interrupted)
+        || matches!(
+            e.downcast_ref::<tandem_solvers::SolverError>(),
+            Some(tandem_solvers::SolverError::Stopped {
+                stop: tandem_solvers::Stop::Interrupted,
+                ..
+            })
+        )
 }
 
 /// The error and its causes on one line: `cannot use the policy p: ... : ...`.

@@ -9,6 +9,7 @@
 //! choice comes from the RNG the caller passes in, so an episode is reproducible from its
 //! seed.
 
+mod driven;
 pub mod fit;
 pub mod record;
 
@@ -18,6 +19,8 @@ use std::str::FromStr;
 use rand::Rng;
 use tandem_model::{Action, Domain, Intention, Observed, Status, TypeKind};
 use tandem_pomdp::{sample_weighted, uniform_index, unit_f64};
+
+pub use driven::{DrivenHuman, HumanInput};
 
 /// A simulated human.
 pub trait Human: Send {

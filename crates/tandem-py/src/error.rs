@@ -63,13 +63,15 @@ impl Failure {
         self.column = Some(column);
         self
     }
+}
 
-    /// Takes the place from a message that names it as `line L, column C` (how the TOML
-    /// reader reports where a scenario file is wrong).
-    pub fn located_in_message(self) -> Failure {
-        match line_column_in(&self.message) {
-            Some((line, column)) => self.at(line, column),
-            None => self,
+impl From<tandem_io::Error> for Failure {
+    fn from(e: tandem_io::Error) -> Failure {
+        Failure {
+            message: e.message,
+            file: e.file,
+            line: e.line,
+            column: e.column,
         }
     }
 }
@@ -95,20 +97,6 @@ impl From<Failure> for PyErr {
     }
 }
 
-/// `line L, column C` anywhere in a message.
-pub fn line_column_in(message: &str) -> Option<(usize, usize)> {
-    let at = message.find("line ")?;
-    let rest = &message[at + 5..];
-    let digits = |s: &str| -> Option<(usize, usize)> {
-        let end = s.find(|c: char| !c.is_ascii_digit()).unwrap_or(s.len());
-        s[..end].parse().ok().map(|n| (n, end))
-    };
-    let (line, end) = digits(rest)?;
-    let rest = rest[end..].strip_prefix(", column ")?;
-    let (column, _) = digits(rest)?;
-    Some((line, column))
-}
-
 /// A `tandem.Error` with a message only.
 pub fn error(message: impl Into<String>) -> PyErr {
     Failure::new(message).into()
@@ -125,25 +113,6 @@ pub fn interrupted(py: Python<'_>, message: &str, partial: Bound<'_, PyAny>) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_toml_message_gives_its_line_and_column() {
-        assert_eq!(
-            line_column_in("TOML parse error at line 3, column 7\n  |\n3 | x"),
-            Some((3, 7))
-        );
-        assert_eq!(
-            line_column_in("line 12, column 1: expected `:`"),
-            Some((12, 1))
-        );
-    }
-
-    #[test]
-    fn a_message_without_a_place_gives_none() {
-        assert_eq!(line_column_in("the model has no states"), None);
-        assert_eq!(line_column_in("line 3 only"), None);
-        assert_eq!(line_column_in("line x, column 2"), None);
-    }
 
     #[test]
     fn context_comes_first_as_in_the_command_line() {

@@ -1,16 +1,19 @@
-//! Reading models by name or path, as the command line does (`tandem-cli`'s `load.rs`, which
-//! is a binary's private module and so cannot be shared): an embedded scenario, a scenario
-//! TOML file, a `.pomdp` or a `.pomdpx` file, with the same refusals and the same messages.
+//! Models by name, path or text, through `tandem-io` (the loader every front end calls), so
+//! that Python and the command line refuse the same things with the same words; and the
+//! Python side of the shared rules: `max_memory=` read once, the file a model came from (no
+//! output may replace it), long reads and builds run off the GIL and stopped by Ctrl-C.
 
-use std::path::Path;
+use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
-use tandem_model::{BuildError, DomainModel, Scenario};
+use pyo3::prelude::*;
+use tandem_io::{Enumerate, Limits, Spelling};
+use tandem_model::{DomainModel, Scenario};
 use tandem_pomdp::Momdp;
-use tandem_pomdp::format::pomdpx::{PomdpxError, parse_pomdpx_bytes};
-use tandem_pomdp::format::{ParseError, ParseOptions, parse_pomdp_bytes};
 
-use crate::error::Failure;
+use crate::error::{Failure, error, interrupted};
+use crate::run::interruptible;
 
 /// What a model was read from, kept so that it can be written back (pickling, `save`).
 #[derive(Clone, Debug)]
@@ -38,7 +41,8 @@ impl Source {
     }
 }
 
-/// A loaded model: the MOMDP, the domain behind it for a scenario, and where it came from.
+/// A loaded model: the MOMDP, the domain behind it for a scenario, where it came from, and
+/// the file it was read from.
 pub struct Loaded {
     /// How the model was named.
     pub label: String,
@@ -48,217 +52,132 @@ pub struct Loaded {
     pub domain: Option<Arc<DomainModel>>,
     /// What it was read from.
     pub source: Source,
+    /// The file it was read from, if it was (an input no save may replace).
+    pub file: Option<PathBuf>,
 }
 
-/// The file formats a path may hold.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Format {
-    Pomdp,
-    Pomdpx,
-    Toml,
-}
-
-/// Loads the model named by `spec`, refusing what would take more than `max_bytes`.
-pub fn load(spec: &str, max_bytes: u64) -> Result<Loaded, Failure> {
-    if let Ok(scenario) = Scenario::embedded(spec) {
-        return scenario_model(spec.to_string(), scenario, max_bytes);
+impl Loaded {
+    /// The Python side of a model `tandem-io` loaded (enumerated: the package's models are).
+    fn of(model: tandem_io::Model, file: Option<PathBuf>) -> Result<Loaded, Failure> {
+        Ok(match model {
+            tandem_io::Model::Scenario {
+                label,
+                domain,
+                momdp,
+            } => Loaded {
+                label,
+                source: Source::Scenario(Box::new(domain.domain().scenario().clone())),
+                momdp,
+                domain: Some(domain),
+                file,
+            },
+            tandem_io::Model::Pomdp {
+                label,
+                momdp,
+                pomdpx,
+            } => Loaded {
+                label,
+                momdp,
+                domain: None,
+                source: pomdpx.map_or(Source::Pomdp, Source::Pomdpx),
+                file,
+            },
+            generative => {
+                return Err(generative
+                    .momdp()
+                    .err()
+                    .map(Failure::from)
+                    .unwrap_or_else(|| {
+                        Failure::new(format!("{} was not enumerated", generative.label()))
+                    }));
+            }
+        })
     }
-    let path = Path::new(spec);
-    if !path.exists() {
-        let looks_like_a_name = !spec.contains(['/', '.', '\\']);
-        if looks_like_a_name {
-            let names = Scenario::embedded_names();
-            let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-            let hint = tandem_humans::nearest(spec, &refs)
-                .map(|s| format!(" (did you mean `{s}`?)"))
-                .unwrap_or_default();
-            return Err(Failure::new(format!(
-                "`{spec}` is neither an embedded scenario{hint} nor a file; the embedded \
-                 scenarios are {}",
-                names.join(", ")
-            )));
+}
+
+/// The limits of a `max_memory=` in Python's spelling, stopped by `interrupt`.
+pub fn limits(max_bytes: u64, interrupt: &Arc<AtomicBool>) -> Limits {
+    Limits::new(max_bytes)
+        .with_interrupt(Arc::clone(interrupt))
+        .spelled(Spelling::Keyword)
+}
+
+/// Runs a load off the GIL within `max_bytes`, stopped by Ctrl-C (a `KeyboardInterrupt`
+/// then, with nothing to keep).
+pub fn interruptibly<T: Send>(
+    py: Python<'_>,
+    max_bytes: u64,
+    what: &str,
+    load: impl FnOnce(&Limits) -> Result<T, Failure> + Send,
+) -> PyResult<T> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let limits = limits(max_bytes, &interrupt);
+    let finished = interruptible(py, &interrupt, || load(&limits))?;
+    match (finished.value, finished.signal) {
+        (Ok(loaded), None) => Ok(loaded),
+        (_, Some(signal)) => {
+            if signal.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                return Err(interrupted(
+                    py,
+                    &format!("interrupted while loading {what}: nothing loaded"),
+                    py.None().into_bound(py),
+                ));
+            }
+            Err(signal)
         }
-        return Err(Failure::new(format!("cannot read {spec}: no such file")).in_file(spec));
+        (Err(e), None) => Err(e.into()),
     }
-    if path.is_dir() {
-        return Err(
-            Failure::new(format!("{} is a directory, not a file", path.display())).in_file(spec),
-        );
-    }
-    load_file(spec, path, max_bytes).map_err(|f| match f.file {
-        Some(_) => f,
-        None => f.in_file(spec),
-    })
 }
 
-/// Reads and parses the file `path` (named `spec` by the caller).
-fn load_file(spec: &str, path: &Path, max_bytes: u64) -> Result<Loaded, Failure> {
-    let bytes = std::fs::read(path).map_err(|e| {
-        Failure::new(e.to_string())
-            .context(format!("cannot read {}", path.display()))
-            .in_file(spec)
-    })?;
-    let format = match extension(path).as_deref() {
-        Some("pomdp") => Format::Pomdp,
-        Some("pomdpx") | Some("xml") => Format::Pomdpx,
-        Some("toml") => Format::Toml,
-        _ => sniff(&bytes),
+/// Loads the model named by `spec` within `limits`.
+pub fn load(spec: &str, limits: &Limits) -> Result<Loaded, Failure> {
+    let model = tandem_io::load_model(Some(spec), limits, Enumerate::Always)?;
+    let file = tandem_io::model_file(Some(spec)).map(|p| p.canonicalize().unwrap_or(p));
+    Loaded::of(model, file)
+}
+
+/// A model from the text of its file (`kind` is `scenario`, `pomdp` or `pomdpx`), named
+/// `label`.
+pub fn from_text(kind: &str, text: &str, label: &str, limits: &Limits) -> Result<Loaded, Failure> {
+    let model = tandem_io::model_from_text(kind, text, label, limits)?;
+    Loaded::of(model, None)
+}
+
+/// A `max_memory=` argument: an int of bytes, or a size such as "500M" or "8G" (K = 1000,
+/// KiB = 1024); the command line's 8G when absent.
+pub fn max_bytes(arg: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
+    let Some(arg) = arg else {
+        return Ok(tandem_io::DEFAULT_MAX_BYTES);
     };
-    let options = ParseOptions { max_bytes };
-    match format {
-        Format::Pomdp => {
-            let momdp = parse_pomdp_bytes(&bytes, &options).map_err(|e| {
-                parse_failure(&e).context(format!("{} is not a valid .pomdp file", path.display()))
-            })?;
-            Ok(Loaded {
-                label: spec.to_string(),
-                momdp: Arc::new(momdp),
-                domain: None,
-                source: Source::Pomdp,
-            })
-        }
-        Format::Pomdpx => {
-            let momdp = parse_pomdpx_bytes(&bytes, &options).map_err(|e| {
-                pomdpx_failure(&e)
-                    .context(format!("{} is not a valid .pomdpx file", path.display()))
-            })?;
-            // parse_pomdpx_bytes accepted the bytes, so they are UTF-8.
-            let text = String::from_utf8_lossy(&bytes);
-            Ok(Loaded {
-                label: spec.to_string(),
-                momdp: Arc::new(momdp),
-                domain: None,
-                source: Source::Pomdpx(Arc::from(text.as_ref())),
-            })
-        }
-        Format::Toml => {
-            let text = String::from_utf8(bytes).map_err(|_| {
-                Failure::new(format!("{} is not UTF-8 text", path.display())).in_file(spec)
-            })?;
-            let scenario = Scenario::from_toml(&text).map_err(|e| {
-                Failure::new(e.to_string())
-                    .located_in_message()
-                    .context(format!("{} is not a valid scenario", path.display()))
-            })?;
-            scenario_model(spec.to_string(), scenario, max_bytes)
-        }
+    if arg.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(error(
+            "max_memory= must be a number of bytes or a size such as \"8G\", not a bool",
+        ));
     }
-}
-
-/// A `.pomdp` file's text, as a model.
-pub fn from_pomdp_text(text: &str, label: &str, max_bytes: u64) -> Result<Loaded, Failure> {
-    let momdp = tandem_pomdp::format::parse_pomdp_with(text, &ParseOptions { max_bytes })
-        .map_err(|e| parse_failure(&e).context(format!("{label} is not a valid .pomdp file")))?;
-    Ok(Loaded {
-        label: label.to_string(),
-        momdp: Arc::new(momdp),
-        domain: None,
-        source: Source::Pomdp,
-    })
-}
-
-/// A `.pomdpx` file's text, as a model.
-pub fn from_pomdpx_text(text: &str, label: &str, max_bytes: u64) -> Result<Loaded, Failure> {
-    let momdp = tandem_pomdp::format::pomdpx::parse_pomdpx_with(text, &ParseOptions { max_bytes })
-        .map_err(|e| pomdpx_failure(&e).context(format!("{label} is not a valid .pomdpx file")))?;
-    Ok(Loaded {
-        label: label.to_string(),
-        momdp: Arc::new(momdp),
-        domain: None,
-        source: Source::Pomdpx(Arc::from(text)),
-    })
-}
-
-/// A scenario's TOML text, as a model.
-pub fn from_toml_text(text: &str, label: &str, max_bytes: u64) -> Result<Loaded, Failure> {
-    let scenario = Scenario::from_toml(text).map_err(|e| {
-        Failure::new(e.to_string())
-            .located_in_message()
-            .context(format!("{label} is not a valid scenario"))
-    })?;
-    scenario_model(label.to_string(), scenario, max_bytes)
-}
-
-fn parse_failure(e: &ParseError) -> Failure {
-    let f = Failure::new(e.to_string());
-    match e {
-        ParseError::Syntax { line, column, .. } => f.at(*line, *column),
-        _ => f,
+    if let Ok(n) = arg.extract::<i128>() {
+        return u64::try_from(n).ok().filter(|&n| n > 0).ok_or_else(|| {
+            error(format!(
+                "max_memory={n}: a size must be a positive number of bytes below 2^64"
+            ))
+        });
     }
-}
-
-fn pomdpx_failure(e: &PomdpxError) -> Failure {
-    let f = Failure::new(e.to_string());
-    match e {
-        PomdpxError::At { line, column, .. } => f.at(*line, *column),
-        _ => f,
-    }
-}
-
-/// The file's extension in lower case.
-fn extension(path: &Path) -> Option<String> {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-}
-
-/// Without a known extension the content decides: XML is `.pomdpx`, `key = value` lines are
-/// a scenario, anything else is read as `.pomdp` (whose errors then say what is wrong).
-fn sniff(bytes: &[u8]) -> Format {
-    let head = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
-    let head = head.trim_start_matches('\u{feff}').trim_start();
-    if head.starts_with('<') {
-        return Format::Pomdpx;
-    }
-    let toml = head
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with('#'))
-        .is_some_and(|l| l.contains('=') || l.starts_with('['));
-    if toml { Format::Toml } else { Format::Pomdp }
-}
-
-/// Builds a scenario's domain and MOMDP, refusing before enumerating it a scenario whose
-/// model could exceed `max_bytes` (tandem-model's bound; the refusal is the command line's,
-/// naming the online planner), as the command line does.
-fn scenario_model(label: String, scenario: Scenario, max_bytes: u64) -> Result<Loaded, Failure> {
-    let same_name = scenario.name == label;
-    let kept = scenario.clone();
-    let domain = DomainModel::new_within(scenario, max_bytes).map_err(|e| {
-        // The refusal names the scenario; a file's label says where it came from.
-        let named = matches!(e, BuildError::TooLarge { .. }) && same_name;
-        let f = Failure::new(e.to_string());
-        if named {
-            f
-        } else {
-            f.context(format!("scenario {label}"))
-        }
-    })?;
-    let momdp = domain.momdp();
-    Ok(Loaded {
-        label,
-        momdp: Arc::new(momdp),
-        domain: Some(Arc::new(domain)),
-        source: Source::Scenario(Box::new(kept)),
-    })
+    let s: String = arg
+        .extract()
+        .map_err(|_| error("max_memory= must be a number of bytes or a size such as \"8G\""))?;
+    tandem_pomdp::parse_bytes(&s).map_err(|e| error(format!("max_memory={s:?}: {e}")))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_content_decides_without_an_extension() {
-        assert_eq!(sniff(b"<?xml version=\"1.0\"?>\n<pomdpx>"), Format::Pomdpx);
-        assert_eq!(sniff(b"\xef\xbb\xbf  <pomdpx>"), Format::Pomdpx);
-        assert_eq!(sniff(b"# a scenario\nname = \"x\"\n"), Format::Toml);
-        assert_eq!(sniff(b"[rewards]\n"), Format::Toml);
-        assert_eq!(sniff(b"discount: 0.95\nvalues: reward\n"), Format::Pomdp);
+    fn plain(max_bytes: u64) -> Limits {
+        Limits::new(max_bytes).spelled(Spelling::Keyword)
     }
 
     #[test]
     fn an_unknown_name_suggests_the_nearest_scenario() {
-        let e = load("papr", 8 << 30).err().unwrap();
+        let e = load("papr", &plain(8 << 30)).err().unwrap();
         assert!(
             e.message.contains("(did you mean `paper`?)"),
             "{}",
@@ -268,27 +187,8 @@ mod tests {
     }
 
     #[test]
-    fn a_missing_path_names_the_file() {
-        let e = load("no/such/model.pomdp", 8 << 30).err().unwrap();
-        assert_eq!(e.message, "cannot read no/such/model.pomdp: no such file");
-        assert_eq!(e.file.as_deref(), Some("no/such/model.pomdp"));
-    }
-
-    #[test]
-    fn a_bad_pomdp_text_has_its_line_and_column() {
-        let e = from_pomdp_text("discount 0.95", "t.pomdp", 8 << 30)
-            .err()
-            .unwrap();
-        assert_eq!((e.line, e.column), (Some(1), Some(10)));
-        assert!(
-            e.message
-                .starts_with("t.pomdp is not a valid .pomdp file: line 1, column 10")
-        );
-    }
-
-    #[test]
-    fn a_scenario_too_large_for_the_limit_is_refused_before_it_is_built() {
-        let e = load("grid-12", 1_000_000).err().unwrap();
+    fn a_scenario_too_large_for_the_limit_names_the_keyword() {
+        let e = load("grid-12", &plain(1_000_000)).err().unwrap();
         assert!(
             e.message.contains("more than the limit of 1.0 MB"),
             "{}",

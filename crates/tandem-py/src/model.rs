@@ -2,8 +2,7 @@
 //! from numpy arrays; their sizes, names and tables as numpy arrays; writing and pickling
 //! through tandem's own formats.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayLike3, PyArrayMethods};
@@ -15,11 +14,8 @@ use tandem_pomdp::{Momdp, Names};
 use crate::arrays::{self, RawRows, Tables};
 use crate::belief::Belief;
 use crate::error::{Failure, error};
-use crate::load::{self, Loaded, Source};
-
-/// How large a model (or what a solver grows) may be when no `max_memory` is given: the
-/// command line's default, `--max-memory 8G`.
-pub const DEFAULT_MAX_BYTES: u64 = 8_000_000_000;
+use crate::load::{self, Loaded, Source, max_bytes};
+use tandem_io::Output;
 
 /// A POMDP, or the arranging-objects mission as a mixed-observability POMDP (MOMDP): states
 /// (x, y) with x seen and y hidden. Load one with `tandem.load`, build one with
@@ -30,6 +26,8 @@ pub struct Model {
     pub(crate) domain: Option<Arc<DomainModel>>,
     pub(crate) label: String,
     pub(crate) source: Source,
+    /// The file the model was read from: no `save` may replace it.
+    pub(crate) file: Option<PathBuf>,
     fingerprint: OnceLock<u64>,
 }
 
@@ -40,6 +38,7 @@ impl Model {
             domain: loaded.domain,
             label: loaded.label,
             source: loaded.source,
+            file: loaded.file,
             fingerprint: OnceLock::new(),
         }
     }
@@ -53,6 +52,26 @@ impl Model {
     pub(crate) fn same_as(&self, other: &Model) -> bool {
         Arc::ptr_eq(&self.momdp, &other.momdp)
             || self.fingerprint_value() == other.fingerprint_value()
+    }
+
+    /// The model as `tandem-io` holds it, for the code every front end shares (cheap: the
+    /// model is shared, not copied).
+    pub(crate) fn io_model(&self) -> tandem_io::Model {
+        match &self.domain {
+            Some(domain) => tandem_io::Model::Scenario {
+                label: self.label.clone(),
+                domain: Arc::clone(domain),
+                momdp: Arc::clone(&self.momdp),
+            },
+            None => tandem_io::Model::Pomdp {
+                label: self.label.clone(),
+                momdp: Arc::clone(&self.momdp),
+                pomdpx: match &self.source {
+                    Source::Pomdpx(text) => Some(Arc::clone(text)),
+                    _ => None,
+                },
+            },
+        }
     }
 
     /// The model's text in `format` (`pomdp`, `pomdpx` or `toml`).
@@ -174,23 +193,6 @@ fn csr<'py>(py: Python<'py>, rows: &tandem_pomdp::SparseRows, cols: usize) -> Cs
     }
 }
 
-/// The bytes a `max_memory` argument allows: an int, or a size such as "500M" or "8G".
-pub fn max_bytes(arg: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
-    let Some(arg) = arg else {
-        return Ok(DEFAULT_MAX_BYTES);
-    };
-    if let Ok(n) = arg.extract::<u64>() {
-        if n == 0 {
-            return Err(error("max_memory must be a positive size"));
-        }
-        return Ok(n);
-    }
-    let s: String = arg
-        .extract()
-        .map_err(|_| error("max_memory must be a number of bytes or a size such as \"8G\""))?;
-    tandem_pomdp::parse_bytes(&s).map_err(error)
-}
-
 /// Loads a model: an embedded scenario (`"paper"`, `"grid-3"` ... `"grid-12"`), a scenario
 /// TOML file, a `.pomdp` file or a `.pomdpx` file; what the `tandem` command accepts as a
 /// MODEL. Files whose model would take more than `max_memory` bytes (an int, or a size
@@ -206,8 +208,8 @@ pub fn load_model(
 ) -> PyResult<Model> {
     let limit = max_bytes(max_memory)?;
     let spec = name_or_path.to_string_lossy().into_owned();
-    // Parsing and building can take seconds; other Python threads run meanwhile.
-    let loaded = py.detach(|| load::load(&spec, limit))?;
+    // Reading, parsing and building can take seconds: off the GIL, stopped by Ctrl-C.
+    let loaded = load::interruptibly(py, limit, &spec, |limits| load::load(&spec, limits))?;
     Ok(Model::from_loaded(loaded))
 }
 
@@ -221,18 +223,17 @@ pub fn _restore_model(
     label: &str,
     fingerprint: u64,
 ) -> PyResult<Model> {
-    let loaded = py.detach(|| match kind {
-        "scenario" => load::from_toml_text(text, label, u64::MAX),
-        "pomdpx" => load::from_pomdpx_text(text, label, u64::MAX),
-        "pomdp" | "arrays" => load::from_pomdp_text(text, label, u64::MAX).map(|mut l| {
-            if kind == "arrays" {
-                l.source = Source::Arrays;
-            }
-            l
-        }),
-        other => Err(Failure::new(format!(
-            "a pickled model of unknown kind `{other}`"
-        ))),
+    // The command line's default limit: a pickle that declares billions of states is
+    // refused as `from_pomdp` refuses its text, never allocated.
+    let loaded = load::interruptibly(py, tandem_io::DEFAULT_MAX_BYTES, label, |limits| {
+        let kind = if kind == "arrays" { "pomdp" } else { kind };
+        load::from_text(kind, text, label, limits)
+    })
+    .map(|mut l| {
+        if kind == "arrays" {
+            l.source = Source::Arrays;
+        }
+        l
     })?;
     let model = Model::from_loaded(loaded);
     if model.fingerprint_value() != fingerprint {
@@ -458,6 +459,7 @@ impl Model {
             domain: None,
             label: name.unwrap_or_else(|| "<arrays>".to_string()),
             source: Source::Arrays,
+            file: None,
             fingerprint: OnceLock::new(),
         })
     }
@@ -472,7 +474,8 @@ impl Model {
         max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Model> {
         let limit = max_bytes(max_memory)?;
-        let loaded = py.detach(|| load::from_pomdp_text(text, name, limit))?;
+        let loaded =
+            load::interruptibly(py, limit, name, |l| load::from_text("pomdp", text, name, l))?;
         Ok(Model::from_loaded(loaded))
     }
 
@@ -486,7 +489,9 @@ impl Model {
         max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Model> {
         let limit = max_bytes(max_memory)?;
-        let loaded = py.detach(|| load::from_pomdpx_text(text, name, limit))?;
+        let loaded = load::interruptibly(py, limit, name, |l| {
+            load::from_text("pomdpx", text, name, l)
+        })?;
         Ok(Model::from_loaded(loaded))
     }
 
@@ -500,7 +505,9 @@ impl Model {
         max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Model> {
         let limit = max_bytes(max_memory)?;
-        let loaded = py.detach(|| load::from_toml_text(text, name, limit))?;
+        let loaded = load::interruptibly(py, limit, name, |l| {
+            load::from_text("scenario", text, name, l)
+        })?;
         Ok(Model::from_loaded(loaded))
     }
 
@@ -726,9 +733,11 @@ impl Model {
                 )));
             }
         };
+        let output = Output::new(&path);
+        output.check(&self.file).map_err(Failure::from)?;
         py.detach(|| {
             let text = self.text(&format)?;
-            write_atomic(&path, text.as_bytes())
+            output.write_bytes(text.as_bytes()).map_err(Failure::from)
         })?;
         Ok(())
     }
@@ -770,36 +779,4 @@ impl Model {
             self.momdp.discount()
         )
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same directory, an fsync and a
-/// rename (as the command line writes its files).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let Some(name) = path.file_name() else {
-        return Err(Failure::new(format!(
-            "{} is not a file name",
-            path.display()
-        )));
-    };
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Failure::new(e.to_string())
-            .context(format!("cannot write {}", path.display()))
-            .in_file(path.display().to_string())
-    })
 }

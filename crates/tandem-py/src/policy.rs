@@ -10,15 +10,14 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyTuple};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
-use tandem_pomdp::format::ParseOptions;
-use tandem_pomdp::format::sarsop_policy::{read_sarsop_policy_bytes, to_sarsop_policy_string};
+use tandem_pomdp::format::sarsop_policy::to_sarsop_policy_string;
 use tandem_pomdp::{AlphaVectorPolicy, AlphaVectors};
 use tandem_solvers::policy_file::{self, PolicyFile, PolicyPayload};
 use tandem_solvers::{SolvedPolicy, SolverSpec};
 
 use crate::belief::Belief;
 use crate::error::{Failure, error};
-use crate::model::{Model, write_atomic};
+use crate::model::Model;
 use crate::solve::Report;
 
 /// What acts: a tandem policy (any solver's) or SARSOP's alpha vectors.
@@ -136,40 +135,33 @@ impl Policy {
     }
 }
 
-/// Reads policy bytes for `model`: SARSOP's XML (it starts with `<`) or tandem's file.
+/// Reads policy bytes for `model` (`name` names them in messages) as every front end does
+/// (`tandem-io`): SARSOP's XML or tandem's file, checked against the model.
 fn decode(model: &Model, bytes: &[u8], name: &str) -> Result<(Acting, String), Failure> {
-    // Tandem's files start with their magic bytes; SARSOP's are XML, perhaps after a
-    // byte-order mark and blank space.
-    let text = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
-    let xml = text.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'<');
-    if !bytes.starts_with(policy_file::MAGIC) && xml {
-        let options = ParseOptions::default();
-        let vectors = read_sarsop_policy_bytes(bytes, &model.momdp, &options).map_err(|e| {
-            Failure::new(e.to_string())
-                .at(e.line, e.column)
-                .context(format!("cannot use the policy {name}"))
-        })?;
-        return Ok((
-            Acting::Sarsop(AlphaVectorPolicy::new(vectors)),
-            "sarsop-file".to_string(),
-        ));
-    }
-    let context = |e: &dyn std::fmt::Display| {
-        Failure::new(e.to_string()).context(format!("cannot use the policy {name}"))
+    let limits = tandem_io::Limits::default().spelled(tandem_io::Spelling::Keyword);
+    let loaded = tandem_io::policy_from_bytes(
+        std::path::Path::new(name),
+        bytes,
+        &model.io_model(),
+        &limits,
+    )?;
+    acting(loaded)
+}
+
+/// What a loaded policy acts as: tandem's policy with its specification, or SARSOP's
+/// vectors (which come without one).
+fn acting(loaded: tandem_io::LoadedPolicy) -> Result<(Acting, String), Failure> {
+    let acting = match (loaded.spec, loaded.policy) {
+        (Some(spec), policy) => Acting::Tandem { spec, policy },
+        (None, SolvedPolicy::AlphaVectors(p)) => Acting::Sarsop(p),
+        (None, other) => {
+            return Err(Failure::new(format!(
+                "a {} policy without its solver's settings",
+                PolicyPayload::from(&other).kind()
+            )));
+        }
     };
-    let file = policy_file::decode(bytes, &model.momdp).map_err(|e| context(&e))?;
-    let policy = file
-        .clone()
-        .into_policy(&model.momdp)
-        .map_err(|e| context(&e))?;
-    let solver = file.solver.clone();
-    Ok((
-        Acting::Tandem {
-            spec: file.spec,
-            policy,
-        },
-        solver,
-    ))
+    Ok((acting, loaded.solver))
 }
 
 /// Restores a pickled policy (see `Policy.__reduce__`).
@@ -191,18 +183,24 @@ impl Policy {
     /// `Policy.save` write them), refused for another model, or a SARSOP `.policy` file
     /// (as `pomdpsol` writes them), checked against the model (vector lengths, actions,
     /// observed values, finite numbers). Errors name the file, line and column.
+    ///
+    /// The file is read to at most `max_memory` bytes (an int, or a size such as "100M"; 8G
+    /// by default), off the GIL; Ctrl-C stops the read.
     #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf, model: Bound<'_, Model>) -> PyResult<Policy> {
-        let name = path.display().to_string();
+    #[pyo3(signature = (path, model, *, max_memory = None))]
+    fn load(
+        py: Python<'_>,
+        path: PathBuf,
+        model: Bound<'_, Model>,
+        max_memory: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Policy> {
+        let limit = crate::load::max_bytes(max_memory)?;
         let m = model.get();
-        let (acting, solver) = py.detach(|| {
-            let bytes = std::fs::read(&path).map_err(|e| {
-                Failure::new(e.to_string())
-                    .context(format!("cannot read {name}"))
-                    .in_file(name.clone())
+        let io = m.io_model();
+        let (acting, solver) =
+            crate::load::interruptibly(py, limit, &path.display().to_string(), |limits| {
+                acting(tandem_io::policy_for(&path, &io, limits)?)
             })?;
-            decode(m, &bytes, &name).map_err(|f| f.in_file(name.clone()))
-        })?;
         Ok(Policy::new(model.unbind(), acting, solver, None))
     }
 
@@ -301,7 +299,15 @@ impl Policy {
             Acting::Sarsop(_) => "sarsop",
             Acting::Tandem { .. } => "tandem",
         });
-        py.detach(|| write_atomic(&path, &self.encode(format)?))?;
+        let output = tandem_io::Output::new(&path);
+        output
+            .check(&self.model.get().file)
+            .map_err(Failure::from)?;
+        py.detach(|| {
+            output
+                .write_bytes(&self.encode(format)?)
+                .map_err(Failure::from)
+        })?;
         Ok(())
     }
 

@@ -4,17 +4,16 @@
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use std::time::Duration;
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use tandem_solvers::{
-    Budget, Problem, Report as RustReport, SolverError, SolverKind, SolverSpec, Sweep, Target,
-    TerminationReason,
+    Budget, Report as RustReport, Settings, SettingsError, SolverSpec, Spelling, Target,
 };
 
-use crate::error::{error, interrupted};
-use crate::model::{Model, max_bytes};
+use crate::error::{Failure, error, interrupted};
+use crate::load::max_bytes;
+use crate::model::Model;
 use crate::policy::{Acting, Policy};
 use crate::run::interruptible;
 
@@ -49,34 +48,14 @@ pub struct Report {
     grid_vertices: Option<usize>,
 }
 
-/// The kebab-case name of a termination, as `tandem solve --json` writes it.
-fn termination_name(t: TerminationReason) -> String {
-    match t {
-        TerminationReason::Converged => "converged",
-        TerminationReason::IterationLimit => "iteration-limit",
-        TerminationReason::TimeLimit => "time-limit",
-        TerminationReason::Interrupted => "interrupted",
-        TerminationReason::MemoryLimit => "memory-limit",
-        TerminationReason::Online => "online",
-        // A reason added to the library after this binding: its words, not a guess.
-        other => return other.to_string(),
-    }
-    .to_string()
-}
-
 impl From<&RustReport> for Report {
     fn from(r: &RustReport) -> Report {
         Report {
             solver: r.solver.clone(),
-            termination: termination_name(r.termination),
+            termination: r.termination.as_str().to_string(),
             iterations: r.iterations,
             residual: r.residual,
-            target_kind: match r.target {
-                Target::Residual(_) => "residual",
-                Target::Gap(_) => "gap",
-                Target::RelativeGap(_) => "relative-gap",
-            }
-            .to_string(),
+            target_kind: tandem_io::target_kind(r.target).to_string(),
             target: r.target.value(),
             seconds: r.elapsed_seconds,
             value_b0: r.value_b0,
@@ -132,238 +111,74 @@ impl Report {
     }
 }
 
-/// The keyword settings of `solve`, each applying to some solvers only.
-pub struct Settings<'a, 'py> {
-    /// The residual target.
-    pub epsilon: Option<f64>,
-    /// The gap target of the search: a number, or a string ending in `%`.
-    pub target_gap: Option<&'a Bound<'py, PyAny>>,
-    /// The iteration cap.
-    pub max_iterations: Option<u64>,
-    /// The sweep order: "gauss-seidel" or "jacobi".
-    pub sweep: Option<String>,
-    /// The belief-MDP's resolution.
-    pub resolution: Option<u32>,
-    /// Belief points of PBVI and Perseus.
-    pub points: Option<usize>,
-    /// The seed of PBVI, Perseus and POMCP.
-    pub seed: Option<u64>,
-    /// POMCP's (or online's) simulations per decision.
-    pub simulations: Option<u32>,
-    /// POMCP's particles.
-    pub particles: Option<u32>,
-    /// POMCP's depth.
-    pub depth: Option<u32>,
-    /// POMCP's rollout depth.
-    pub rollout_depth: Option<u32>,
-    /// POMCP's exploration constant.
-    pub exploration: Option<f64>,
-}
-
-/// A setting given to a solver it does not apply to.
-fn not_for(setting: &str, applies: &str, solver: &str) -> PyErr {
-    error(format!(
-        "{setting}= applies to {applies} only, not to {solver}"
-    ))
-}
-
-fn at_least_one(setting: &str, value: Option<u64>) -> PyResult<()> {
-    if value == Some(0) {
-        return Err(error(format!("{setting} must be at least 1")));
+/// An integer keyword argument: refused, naming the keyword, when it is not a whole number
+/// (a bool is not one) or is out of `T`'s range; so that `points=-1` says which argument is
+/// wrong rather than raising an `OverflowError` that does not.
+pub fn whole<T: TryFrom<i128>>(name: &str, arg: Option<&Bound<'_, PyAny>>) -> PyResult<Option<T>> {
+    let Some(arg) = arg else {
+        return Ok(None);
+    };
+    let bad = |what: String| error(format!("{name}={what}: must be a whole number at least 0"));
+    if arg.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad(arg.to_string()));
     }
-    Ok(())
-}
-
-/// A gap target: a number at least 0, or a percentage of the lower bound as "1%".
-fn target_gap(arg: &Bound<'_, PyAny>) -> PyResult<Target> {
-    let bad = |s: &str| {
+    let n: i128 = arg
+        .extract()
+        .map_err(|_| bad(arg.repr().map_or_else(|_| "?".into(), |r| r.to_string())))?;
+    T::try_from(n).map(Some).map_err(|_| {
         error(format!(
-            "`{s}` is not a gap: give a number at least 0, like 1e-3, or a percentage, like \"1%\""
+            "{name}={n}: out of range (a whole number at least 0, at most {})",
+            max_of::<T>()
         ))
-    };
-    let (value, relative) = if let Ok(s) = arg.cast::<PyString>() {
-        let s = s.to_cow()?;
-        let t = s.trim();
-        match t.strip_suffix('%') {
-            Some(n) => (n.trim().parse::<f64>().map_err(|_| bad(&s))?, true),
-            None => (t.parse::<f64>().map_err(|_| bad(&s))?, false),
-        }
-    } else {
-        let v: f64 = arg.extract().map_err(|_| bad(&arg.to_string()))?;
-        (v, false)
-    };
-    if !(value.is_finite() && value >= 0.0) {
-        return Err(bad(&arg.to_string()));
-    }
-    Ok(if relative {
-        Target::RelativeGap(value / 100.0)
-    } else {
-        Target::Gap(value)
     })
 }
 
-/// The specification the settings describe: the named solver with its defaults, then each
-/// setting applied where `tandem solve` applies the flag of the same name.
-pub fn spec_from_settings(solver: &str, s: &Settings<'_, '_>) -> PyResult<SolverSpec> {
-    let mut spec: SolverSpec = solver
-        .parse()
-        .map_err(|e: tandem_solvers::UnknownSolver| error(e.to_string()))?;
-    let name = spec.name();
-    at_least_one("points", s.points.map(|p| p as u64))?;
-    at_least_one("simulations", s.simulations.map(u64::from))?;
-    at_least_one("particles", s.particles.map(u64::from))?;
-    at_least_one("depth", s.depth.map(u64::from))?;
-    at_least_one("resolution", s.resolution.map(u64::from))?;
-    if let Some(sweep) = &s.sweep {
-        let sweep = match sweep.as_str() {
-            "gauss-seidel" => Sweep::GaussSeidel,
-            "jacobi" => Sweep::Jacobi,
-            other => {
-                return Err(error(format!(
-                    "unknown sweep `{other}` (use gauss-seidel or jacobi)"
-                )));
-            }
-        };
-        match spec.solver.sweep_mut() {
-            Some(slot) => *slot = sweep,
-            None => {
-                return Err(not_for(
-                    "sweep",
-                    "the value-iteration solvers (qmdp, mmdp, belief-mdp, fib, blind, \
-                     value-iteration)",
-                    name,
-                ));
-            }
-        }
-    }
-    if let Some(m) = s.resolution {
-        match &mut spec.solver {
-            SolverKind::BeliefMdp(c) => c.resolution = m,
-            _ => return Err(not_for("resolution", "belief-mdp", name)),
-        }
-    }
-    if let Some(seed) = s.seed {
-        match &mut spec.solver {
-            SolverKind::Pbvi(c) => c.seed = seed,
-            SolverKind::Perseus(c) => c.seed = seed,
-            SolverKind::Pomcp(p) => p.seed = seed,
-            SolverKind::Online(o) => o.seed = seed,
-            _ => return Err(not_for("seed", "pbvi, perseus, pomcp and online", name)),
-        }
-    }
-    if let Some(points) = s.points {
-        match &mut spec.solver {
-            SolverKind::Pbvi(c) => c.max_points = points,
-            SolverKind::Perseus(c) => c.points = points,
-            _ => return Err(not_for("points", "pbvi and perseus", name)),
-        }
-    }
-    // Each planner setting with the solvers it applies to.
-    let planner_settings = [
-        ("simulations", s.simulations.is_some(), "pomcp and online"),
-        ("depth", s.depth.is_some(), "pomcp and online"),
-        (
-            "rollout_depth",
-            s.rollout_depth.is_some(),
-            "pomcp and online",
-        ),
-        ("exploration", s.exploration.is_some(), "pomcp and online"),
-        ("particles", s.particles.is_some(), "pomcp"),
-    ];
-    let refuse_others = |applies: &[&str]| -> PyResult<()> {
-        match planner_settings
-            .iter()
-            .find(|(_, given, to)| *given && !applies.contains(to))
-        {
-            Some((setting, _, to)) => Err(not_for(setting, to, name)),
-            None => Ok(()),
-        }
-    };
-    if let Some(c) = s.exploration
-        && !(c.is_finite() && c >= 0.0)
-    {
-        return Err(error(format!(
-            "exploration={c}: the exploration constant must be a finite number at least 0"
-        )));
-    }
-    match &mut spec.solver {
-        SolverKind::Pomcp(p) => {
-            refuse_others(&["pomcp and online", "pomcp"])?;
-            if let Some(n) = s.simulations {
-                p.simulations = n;
-            }
-            p.particles = s.particles;
-            p.depth = s.depth;
-            p.rollout_depth = s.rollout_depth;
-            p.exploration = s.exploration;
-        }
-        SolverKind::Online(o) => {
-            refuse_others(&["pomcp and online"])?;
-            let c = &mut o.planner;
-            if let Some(n) = s.simulations {
-                c.budget = tandem_solvers::DecisionBudget::Simulations(n);
-            }
-            c.max_depth = s.depth;
-            if let Some(d) = s.rollout_depth {
-                c.rollout_depth = d;
-            }
-            if let Some(e) = s.exploration {
-                c.exploration = e;
-            }
-            c.check().map_err(|e| error(format!("online: {e}")))?;
-        }
-        _ => refuse_others(&[])?,
-    }
-    match (spec.solver.measures_gap(), s.target_gap, s.epsilon) {
-        (true, Some(g), _) => spec = spec.with_target(target_gap(g)?),
-        (true, None, Some(_)) => {
-            return Err(error(format!(
-                "epsilon= is the residual target of the solvers that converge on a residual; \
-                 {name} converges on its bound gap: give target_gap="
-            )));
-        }
-        (true, None, None) => {}
-        (false, Some(_), _) => return Err(not_for("target_gap", "sarsop", name)),
-        (false, None, Some(e)) => {
-            if !(e.is_finite() && e >= 0.0) {
-                return Err(error(format!(
-                    "epsilon={e}: the residual target must be a finite number at least 0"
-                )));
-            }
-            spec = spec.with_target(Target::Residual(e));
-        }
-        (false, None, None) => {}
-    }
-    if let Some(n) = s.max_iterations {
-        spec = spec.max_iterations(n);
-    }
-    Ok(spec)
+/// The largest `T` an `i128` converts to, for messages.
+fn max_of<T: TryFrom<i128>>() -> i128 {
+    // The largest power of two less one that converts; integer types' maxima are of this form.
+    (0..127)
+        .rev()
+        .map(|k| (1i128 << k) - 1 + (1i128 << k))
+        .find(|&m| T::try_from(m).is_ok())
+        .unwrap_or(0)
 }
 
-/// Values above this would lose all precision (and sums of them overflow): the command
-/// line's limit.
-const MAX_VALUE: f64 = 1e300;
+/// A string keyword argument parsed by `parse` (the catalog's readers).
+fn text<T>(
+    arg: Option<&Bound<'_, PyAny>>,
+    parse: impl Fn(&str) -> Result<T, SettingsError>,
+) -> PyResult<Option<T>> {
+    let Some(arg) = arg else {
+        return Ok(None);
+    };
+    let s: String = arg.str()?.to_string();
+    parse(&s).map(Some).map_err(settings_error)
+}
 
-/// Refuses a model whose discounted values could overflow, as `tandem solve` does.
-fn check_values(model: &Model) -> PyResult<()> {
-    let m = &model.momdp;
-    let bound = m.value_bound();
-    if m.discount() < 1.0 && bound > MAX_VALUE {
-        let (lo, hi) = m.reward_range();
-        let size = if bound.is_finite() {
-            format!("up to {bound:e}")
-        } else {
-            "beyond the range of floating point".to_string()
-        };
-        return Err(error(format!(
-            "{}: rewards as large as {:e} with discount {} give values {size}, too large to \
-             compute with (scale the rewards down)",
-            model.label,
-            lo.abs().max(hi.abs()),
-            m.discount(),
-        )));
-    }
-    Ok(())
+/// A settings error in Python's spelling.
+fn settings_error(e: SettingsError) -> PyErr {
+    error(e.message(Spelling::Keyword))
+}
+
+/// A gap target: a number at least 0, or a string: a number, or a percentage of the lower
+/// bound as "1%".
+fn target_gap(arg: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Target>> {
+    let Some(arg) = arg else {
+        return Ok(None);
+    };
+    let given = if let Ok(s) = arg.cast::<PyString>() {
+        s.to_cow()?.into_owned()
+    } else if arg.is_instance_of::<pyo3::types::PyBool>() {
+        arg.to_string()
+    } else {
+        match arg.extract::<f64>() {
+            Ok(v) => v.to_string(),
+            Err(_) => arg.to_string(),
+        }
+    };
+    tandem_solvers::parse_target_gap(&given)
+        .map(Some)
+        .map_err(settings_error)
 }
 
 /// Solves `model` with `solver` (any of tandem's: "qmdp", "mmdp", "belief-mdp", "fib",
@@ -382,7 +197,7 @@ fn check_values(model: &Model) -> PyResult<()> {
 /// `tandem.Interrupted` (a `KeyboardInterrupt`) whose `partial` attribute is the best
 /// policy so far (None if it was still setting up), with termination "interrupted".
 #[pyfunction]
-#[pyo3(signature = (model, solver = "qmdp", *, epsilon = None, target_gap = None, max_iterations = None, time_limit = None, max_memory = None, threads = None, sweep = None, resolution = None, points = None, seed = None, simulations = None, particles = None, depth = None, rollout_depth = None, exploration = None))]
+#[pyo3(signature = (model, solver = "qmdp", *, epsilon = None, target_gap = None, max_iterations = None, time_limit = None, max_memory = None, threads = None, sweep = None, resolution = None, points = None, seed = None, upper = None, simulations = None, time_per_step = None, particles = None, depth = None, rollout_depth = None, rollout = None, exploration = None, decision_memory = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     py: Python<'_>,
@@ -390,77 +205,68 @@ pub fn solve(
     solver: &str,
     epsilon: Option<f64>,
     target_gap: Option<&Bound<'_, PyAny>>,
-    max_iterations: Option<u64>,
+    max_iterations: Option<&Bound<'_, PyAny>>,
     time_limit: Option<f64>,
     max_memory: Option<&Bound<'_, PyAny>>,
-    threads: Option<usize>,
-    sweep: Option<String>,
-    resolution: Option<u32>,
-    points: Option<usize>,
-    seed: Option<u64>,
-    simulations: Option<u32>,
-    particles: Option<u32>,
-    depth: Option<u32>,
-    rollout_depth: Option<u32>,
+    threads: Option<&Bound<'_, PyAny>>,
+    sweep: Option<&Bound<'_, PyAny>>,
+    resolution: Option<&Bound<'_, PyAny>>,
+    points: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    upper: Option<&Bound<'_, PyAny>>,
+    simulations: Option<&Bound<'_, PyAny>>,
+    time_per_step: Option<&Bound<'_, PyAny>>,
+    particles: Option<&Bound<'_, PyAny>>,
+    depth: Option<&Bound<'_, PyAny>>,
+    rollout_depth: Option<&Bound<'_, PyAny>>,
+    rollout: Option<&Bound<'_, PyAny>>,
     exploration: Option<f64>,
+    decision_memory: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Policy> {
     let settings = Settings {
         epsilon,
-        target_gap,
-        max_iterations,
-        sweep,
-        resolution,
-        points,
-        seed,
-        simulations,
-        particles,
-        depth,
-        rollout_depth,
+        target_gap: self::target_gap(target_gap)?,
+        max_iterations: whole("max_iterations", max_iterations)?,
+        sweep: text(sweep, tandem_solvers::parse_sweep)?,
+        resolution: whole("resolution", resolution)?,
+        seed: whole("seed", seed)?,
+        points: whole("points", points)?,
+        upper: text(upper, tandem_solvers::parse_upper)?,
+        simulations: whole("simulations", simulations)?,
+        time_per_step: whole("time_per_step", time_per_step)?,
+        particles: whole("particles", particles)?,
+        depth: whole("depth", depth)?,
+        rollout_depth: whole("rollout_depth", rollout_depth)?,
+        rollout: text(rollout, tandem_solvers::parse_rollout)?,
         exploration,
+        decision_memory: match decision_memory {
+            None => None,
+            Some(arg) if arg.cast::<PyString>().is_ok() => {
+                text(Some(arg), tandem_solvers::parse_decision_memory)?
+            }
+            Some(arg) => whole("decision_memory", Some(arg))?,
+        },
     };
-    let spec = spec_from_settings(solver, &settings)?;
+    let spec = SolverSpec::from_settings(solver, &settings).map_err(settings_error)?;
     let m = model.get();
-    check_values(m)?;
+    let io = m.io_model();
+    tandem_io::check_values(&io).map_err(Failure::from)?;
     let interrupt = Arc::new(AtomicBool::new(false));
     let limit = max_bytes(max_memory)?;
     let mut budget = Budget::unlimited()
         .with_interrupt(Arc::clone(&interrupt))
         .with_memory_limit(usize::try_from(limit).unwrap_or(usize::MAX));
     if let Some(s) = time_limit {
-        let limit = Duration::try_from_secs_f64(s)
-            .ok()
-            .filter(|d| !d.is_zero())
-            .ok_or_else(|| {
-                error(format!(
-                    "time_limit={s}: the time limit must be a positive number of seconds"
-                ))
-            })?;
-        budget = budget.with_time_limit(limit);
+        budget = budget
+            .with_time_limit(tandem_io::time_limit(s, Spelling::Keyword).map_err(Failure::from)?);
     }
-    let mut problem = Problem::new(Arc::clone(&m.momdp));
-    if matches!(spec.solver, SolverKind::Mmdp { .. }) {
-        let Some(domain) = &m.domain else {
-            return Err(error(format!(
-                "mmdp needs a scenario (it plans joint actions of the robot and the human); {} \
-                 is a plain POMDP",
-                m.label
-            )));
-        };
-        let domain = Arc::clone(domain);
-        problem = problem.with_joint(py.detach(|| domain.joint_mdp()));
-    }
-    let pool = match threads {
+    let threads = match whole::<u64>("threads", threads)? {
         None => None,
-        Some(0) => return Err(error("threads must be at least 1")),
-        Some(n) => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| error(format!("cannot start the worker threads: {e}")))?,
-        ),
+        Some(n) => Some(tandem_io::threads(n, Spelling::Keyword).map_err(Failure::from)?),
     };
+    let pool = tandem_io::thread_pool(threads).map_err(Failure::from)?;
     let finished = interruptible(py, &interrupt, || {
-        let run = || tandem_solvers::solve(&spec, &problem, &budget, |_| {});
+        let run = || tandem_io::solve_model(&io, &spec, &budget, Spelling::Keyword, |_| {});
         match &pool {
             Some(pool) => pool.install(run),
             None => run(),
@@ -468,7 +274,7 @@ pub fn solve(
     })?;
     let solved = match finished.value {
         Ok(solved) => solved,
-        Err(SolverError::Stopped { .. }) if finished.signal.is_some() => {
+        Err(e) if finished.signal.is_some() && e.kind == tandem_io::ErrorKind::Interrupted => {
             // Stopped while setting up: there is nothing to keep.
             let signal = finished.signal.expect("checked");
             if signal.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
@@ -483,7 +289,7 @@ pub fn solve(
             }
             return Err(signal);
         }
-        Err(e) => return Err(error(e.to_string())),
+        Err(e) => return Err(Failure::from(e).into()),
     };
     let report = Py::new(py, Report::from(&solved.report))?;
     let policy = Policy::new(

@@ -40,7 +40,9 @@ def test_a_sarsop_file_for_another_model_is_refused_with_its_place(tmp_path, tig
     other = tandem.load(str(shared / "4x3.95.POMDP"))
     with pytest.raises(tandem.Error) as e:
         tandem.Policy.load(path, other)
-    assert str(e.value).startswith(f"cannot use the policy {path}: line ")
+    assert str(e.value).startswith(
+        f"cannot use the policy {path}: not a SARSOP policy for this model: line "
+    )
     assert (e.value.file, e.value.line) == (str(path), 3)
     bad = tmp_path / "bad.policy"
     bad.write_text(TIGER_SARSOP.replace('action="1"', 'action="3"'))

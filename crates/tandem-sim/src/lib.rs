@@ -15,6 +15,7 @@
 //! into the line `tandem fit` reads.
 
 mod stats;
+mod stepper;
 mod world;
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -27,10 +28,11 @@ use tandem_model::{Event, Events};
 use tandem_pomdp::{BeliefError, Policy};
 
 pub use stats::{Stat, Summary, Z95, Z99, mean_interval};
+pub use stepper::Stepper;
 #[cfg(target_pointer_width = "64")]
 pub use world::GenerativeWorld;
 pub use world::{
-    DomainView, DomainWorld, Marginals, ModelWorld, Outcome, Start, World, event_names,
+    DomainView, DomainWorld, Held, Marginals, ModelWorld, Outcome, Start, World, event_names,
 };
 
 /// Why a simulation stopped with an error.
@@ -47,6 +49,9 @@ pub enum SimError {
     /// The belief could not be updated.
     #[error("belief update failed: {0}")]
     Belief(#[from] BeliefError),
+    /// A step was asked of an episode that is over.
+    #[error("the episode is over (complete, or cut off at its horizon): start another")]
+    Finished,
 }
 
 /// The metrics of one episode.
@@ -84,7 +89,7 @@ pub struct EpisodeMetrics {
 }
 
 impl EpisodeMetrics {
-    fn record(&mut self, t: u32, discount_t: f64, reward: f64, ev: Events) {
+    pub(crate) fn record(&mut self, t: u32, discount_t: f64, reward: f64, ev: Events) {
         self.steps = t + 1;
         self.discounted_return += discount_t * reward;
         self.total_return += reward;
@@ -187,14 +192,8 @@ pub fn run_episode_until<W: World + ?Sized>(
     trace: bool,
     interrupt: Option<&AtomicBool>,
 ) -> Result<Option<(EpisodeMetrics, Option<Trace>)>, SimError> {
-    let (mut world_rng, mut robot_rng) = episode_rngs(seed, index);
-    let start = world.reset(&mut world_rng)?;
-    let gamma = world.discount();
-    let mut belief = start.belief;
-    let mut buffer: Vec<f64> = Vec::with_capacity(belief.probs().len());
-    let mut metrics = EpisodeMetrics::default();
+    let mut stepper = Stepper::start(world, seed, index, horizon)?;
     let mut steps = Vec::new();
-    let mut discount_t = 1.0;
     let named = |world: &W, b: &tandem_pomdp::Belief| -> Vec<(String, f64)> {
         world
             .hidden_names(b.observed())
@@ -202,28 +201,29 @@ pub fn run_episode_until<W: World + ?Sized>(
             .zip(b.probs().iter().copied())
             .collect()
     };
-    for t in 0..horizon {
+    while !stepper.finished() {
         if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
             return Ok(None);
         }
-        let action = policy.action(&belief, &mut robot_rng);
+        let action = stepper.policy_action(policy);
         let before = trace.then(|| {
+            let (world, belief) = (&**stepper.world(), stepper.belief());
             (
                 world.view(),
-                named(world, &belief),
-                world.marginals(&belief),
+                belief.observed(),
+                named(world, belief),
+                world.marginals(belief),
             )
         });
-        let out = world.step(action, &mut world_rng)?;
-        metrics.record(t, discount_t, out.reward, out.events);
-        discount_t *= gamma;
-        if let Some((state, b, marginals)) = before {
+        let t = stepper.t();
+        let out = stepper.step(action)?;
+        if let Some((state, observed, belief, marginals)) = before {
             steps.push(TraceStep {
                 t,
                 state,
-                observed: belief.observed(),
-                belief: b,
-                robot_action: world.action_name(action),
+                observed,
+                belief,
+                robot_action: stepper.world().action_name(action),
                 human_action: out.human_action.map(|a| a.name().to_string()),
                 observation: out.observation,
                 marginals,
@@ -231,27 +231,8 @@ pub fn run_episode_until<W: World + ?Sized>(
                 reward: out.reward,
             });
         }
-        let mut probs = std::mem::take(&mut buffer);
-        match world.update(&belief, action, &out, &mut probs) {
-            Ok(_) => {
-                let old = std::mem::replace(
-                    &mut belief,
-                    tandem_pomdp::Belief::from_raw(out.observed, probs),
-                );
-                buffer = old.into_probs();
-            }
-            Err(BeliefError::ImpossibleObservation { .. }) => {
-                metrics.belief_resets += 1;
-                buffer = probs;
-                belief = world.fallback_belief(out.observed);
-            }
-            Err(e) => return Err(e.into()),
-        }
-        if out.done {
-            break;
-        }
     }
-    metrics.type_posterior = world.type_posterior(&belief);
+    let (world, belief, metrics) = stepper.into_parts();
     let trace = trace.then(|| Trace {
         seed,
         episode: index,

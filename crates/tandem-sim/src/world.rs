@@ -13,6 +13,51 @@ use tandem_pomdp::{Belief, BeliefError, Momdp};
 
 use crate::SimError;
 
+/// A model a world acts over: borrowed for a batch (a world per episode, the model on the
+/// caller's stack), or shared for a world that outlives its caller's frame (a studio
+/// session, a Python environment: `World<'static>`).
+pub enum Held<'a, T> {
+    /// Borrowed for the world's life.
+    Borrowed(&'a T),
+    /// Shared, owned in part by the world.
+    Shared(std::sync::Arc<T>),
+}
+
+impl<T> std::ops::Deref for Held<'_, T> {
+    type Target = T;
+
+    fn deref(&self) -> &T {
+        match self {
+            Held::Borrowed(t) => t,
+            Held::Shared(t) => t,
+        }
+    }
+}
+
+impl<'a, T> From<&'a T> for Held<'a, T> {
+    fn from(t: &'a T) -> Self {
+        Held::Borrowed(t)
+    }
+}
+
+impl<'a, T> From<&'a std::sync::Arc<T>> for Held<'a, T> {
+    fn from(t: &'a std::sync::Arc<T>) -> Self {
+        Held::Borrowed(t)
+    }
+}
+
+impl<'a, T> From<&'a Box<T>> for Held<'a, T> {
+    fn from(t: &'a Box<T>) -> Self {
+        Held::Borrowed(t)
+    }
+}
+
+impl<T> From<std::sync::Arc<T>> for Held<'static, T> {
+    fn from(t: std::sync::Arc<T>) -> Self {
+        Held::Shared(t)
+    }
+}
+
 /// The start of an episode: the observed part the robot sees and its belief.
 #[derive(Clone, Debug)]
 pub struct Start {
@@ -107,6 +152,55 @@ pub trait World {
     fn action_name(&self, action: usize) -> String;
 }
 
+/// A world borrowed for the length of an episode (what [`crate::run_episode`] steps).
+impl<W: World + ?Sized> World for &mut W {
+    fn discount(&self) -> f64 {
+        (**self).discount()
+    }
+
+    fn reset(&mut self, rng: &mut ChaCha8Rng) -> Result<Start, SimError> {
+        (**self).reset(rng)
+    }
+
+    fn step(&mut self, action: usize, rng: &mut ChaCha8Rng) -> Result<Outcome, SimError> {
+        (**self).step(action, rng)
+    }
+
+    fn update(
+        &self,
+        belief: &Belief,
+        action: usize,
+        outcome: &Outcome,
+        out: &mut Vec<f64>,
+    ) -> Result<f64, BeliefError> {
+        (**self).update(belief, action, outcome, out)
+    }
+
+    fn fallback_belief(&self, observed: usize) -> Belief {
+        (**self).fallback_belief(observed)
+    }
+
+    fn view(&self) -> Option<DomainView> {
+        (**self).view()
+    }
+
+    fn hidden_names(&self, observed: usize) -> Vec<String> {
+        (**self).hidden_names(observed)
+    }
+
+    fn marginals(&self, belief: &Belief) -> Option<Marginals> {
+        (**self).marginals(belief)
+    }
+
+    fn type_posterior(&self, belief: &Belief) -> Option<f64> {
+        (**self).type_posterior(belief)
+    }
+
+    fn action_name(&self, action: usize) -> String {
+        (**self).action_name(action)
+    }
+}
+
 /// The true state of a domain world, for traces.
 fn domain_view(d: &Domain, x: Observed, human: &dyn Human) -> DomainView {
     let k = d.objects();
@@ -135,8 +229,8 @@ pub struct Marginals {
 
 /// The arranging-objects mission with a simulated human.
 pub struct DomainWorld<'a> {
-    domain: &'a DomainModel,
-    momdp: &'a Momdp,
+    domain: Held<'a, DomainModel>,
+    momdp: Held<'a, Momdp>,
     human: Box<dyn Human>,
     x: Observed,
     true_type: Option<usize>,
@@ -144,11 +238,16 @@ pub struct DomainWorld<'a> {
 
 impl<'a> DomainWorld<'a> {
     /// A world over a built domain and its MOMDP (`domain.momdp()`), with this human.
-    pub fn new(domain: &'a DomainModel, momdp: &'a Momdp, human: Box<dyn Human>) -> Self {
+    pub fn new(
+        domain: impl Into<Held<'a, DomainModel>>,
+        momdp: impl Into<Held<'a, Momdp>>,
+        human: Box<dyn Human>,
+    ) -> Self {
+        let domain = domain.into();
         DomainWorld {
             x: domain.domain().initial(),
             domain,
-            momdp,
+            momdp: momdp.into(),
             human,
             true_type: None,
         }
@@ -157,9 +256,13 @@ impl<'a> DomainWorld<'a> {
     /// A world with a human of this kind, which knows the human's type among the model's
     /// types ([`HumanKind::true_type`]) when there are several, for the `type_posterior`
     /// metric.
-    pub fn of_kind(domain: &'a DomainModel, momdp: &'a Momdp, kind: HumanKind) -> Self {
-        let d = domain.domain();
+    pub fn of_kind(
+        domain: impl Into<Held<'a, DomainModel>>,
+        momdp: impl Into<Held<'a, Momdp>>,
+        kind: HumanKind,
+    ) -> Self {
         let world = DomainWorld::new(domain, momdp, kind.build());
+        let d = world.domain.domain();
         let t = if d.num_types() > 1 {
             kind.true_type(d)
         } else {
@@ -294,18 +397,19 @@ impl World for DomainWorld<'_> {
 
 /// Any model, sampled through its generative step (no human, no events, no terminal).
 pub struct ModelWorld<'a> {
-    model: &'a Momdp,
+    model: Held<'a, Momdp>,
     state: usize,
     initial: Vec<(f64, Belief)>,
 }
 
 impl<'a> ModelWorld<'a> {
     /// A world that samples `model`.
-    pub fn new(model: &'a Momdp) -> Self {
+    pub fn new(model: impl Into<Held<'a, Momdp>>) -> Self {
+        let model = model.into();
         ModelWorld {
-            model,
             state: 0,
             initial: model.initial_beliefs(),
+            model,
         }
     }
 }
@@ -380,7 +484,7 @@ impl World for ModelWorld<'_> {
 /// greedy robot). On 64-bit targets only, as that numbering.
 #[cfg(target_pointer_width = "64")]
 pub struct GenerativeWorld<'a> {
-    generative: &'a tandem_model::Generative,
+    generative: Held<'a, tandem_model::Generative>,
     human: Box<dyn Human>,
     x: Observed,
     true_type: Option<usize>,
@@ -389,7 +493,11 @@ pub struct GenerativeWorld<'a> {
 #[cfg(target_pointer_width = "64")]
 impl<'a> GenerativeWorld<'a> {
     /// A world over a generative model, with this human.
-    pub fn new(generative: &'a tandem_model::Generative, human: Box<dyn Human>) -> Self {
+    pub fn new(
+        generative: impl Into<Held<'a, tandem_model::Generative>>,
+        human: Box<dyn Human>,
+    ) -> Self {
+        let generative = generative.into();
         GenerativeWorld {
             x: generative.domain().initial(),
             generative,
@@ -401,15 +509,17 @@ impl<'a> GenerativeWorld<'a> {
     /// A world with a human of this kind, which knows the human's type among the model's
     /// types ([`HumanKind::true_type`]) when there are several, for the `type_posterior`
     /// metric (as [`DomainWorld::of_kind`]).
-    pub fn of_kind(generative: &'a tandem_model::Generative, kind: HumanKind) -> Self {
-        let d = generative.domain();
-        let t = if d.num_types() > 1 {
+    pub fn of_kind(
+        generative: impl Into<Held<'a, tandem_model::Generative>>,
+        kind: HumanKind,
+    ) -> Self {
+        let mut world = GenerativeWorld::new(generative, kind.build());
+        let d = world.generative.domain();
+        world.true_type = if d.num_types() > 1 {
             kind.true_type(d)
         } else {
             None
         };
-        let mut world = GenerativeWorld::new(generative, kind.build());
-        world.true_type = t;
         world
     }
 
@@ -518,7 +628,7 @@ impl World for GenerativeWorld<'_> {
     }
 
     fn hidden_names(&self, _observed: usize) -> Vec<String> {
-        let g = self.generative;
+        let g = &*self.generative;
         let d = g.domain();
         (0..g.hidden_len())
             .map(|h| {
@@ -533,7 +643,7 @@ impl World for GenerativeWorld<'_> {
     }
 
     fn marginals(&self, belief: &Belief) -> Option<Marginals> {
-        let g = self.generative;
+        let g = &*self.generative;
         let hidden = (0..belief.probs().len()).map(|h| g.hidden_value(h));
         marginals(g.domain(), hidden.zip(belief.probs().iter().copied()))
     }

@@ -62,6 +62,7 @@ mod online;
 mod point_based;
 pub mod policy_file;
 mod search;
+mod settings;
 
 pub use bounds::blind::BlindBound;
 pub use bounds::fib::FastInformedBound;
@@ -99,3 +100,7 @@ pub use online::pomcp::{
 pub use point_based::pbvi::{Expansion, Pbvi, PbviConfig};
 pub use point_based::perseus::{Perseus, PerseusConfig};
 pub use search::{SarsopStyleSearch, SearchConfig, SearchStats, UnknownUpperBound, UpperBound};
+pub use settings::{
+    Setting, Settings, SettingsError, Spelling, parse_decision_memory, parse_rollout, parse_sweep,
+    parse_target_gap, parse_upper,
+};

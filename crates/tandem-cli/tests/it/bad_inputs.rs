@@ -683,7 +683,7 @@ fn every_bad_input_gets_its_exit_code_and_a_clear_message() {
             vec![],
             &["info", "grid-99"],
             2,
-            "neither an embedded scenario",
+            "grid-N is embedded for N from 3 to 12 only",
         ),
         case(
             "missing required flag",

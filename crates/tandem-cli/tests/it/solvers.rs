@@ -234,9 +234,10 @@ fn solver_flags_are_refused_where_they_do_not_apply() {
             "--time-per-step applies to online only, not to pomcp",
         ),
         (
-            vec!["--solver", "online", "--decision-memory", "1k"],
-            "online: invalid tree memory: a decision's tree needs at least 64 kB to hold its \
-             root's children",
+            vec!["--solver", "online", "--decision-memory", "64K"],
+            "--decision-memory 64.0 kB: a decision's tree needs at least 64 KiB (65536 bytes) to \
+             hold its root's children (in sizes K is 1000 bytes and KiB 1024: 64K is 64000 \
+             bytes, 64KiB is 65536)",
         ),
     ] {
         let mut all = vec!["solve", s(&tiger), "-o", s(&out)];

@@ -58,11 +58,15 @@ def solve(
     resolution: Optional[int] = None,
     points: Optional[int] = None,
     seed: Optional[int] = None,
+    upper: Optional[str] = None,
     simulations: Optional[int] = None,
+    time_per_step: Optional[int] = None,
     particles: Optional[int] = None,
     depth: Optional[int] = None,
     rollout_depth: Optional[int] = None,
+    rollout: Optional[str] = None,
     exploration: Optional[float] = None,
+    decision_memory: Optional[_Size] = None,
 ) -> Policy:
     """Solves ``model`` with ``solver`` ("qmdp", "mmdp", "belief-mdp", "fib", "blind",
     "pbvi", "perseus", "sarsop", "exact", "pomcp", "online", "value-iteration") and returns the
@@ -70,10 +74,16 @@ def solve(
     a solver it does not apply to: ``epsilon`` (residual target, 1e-6), ``target_gap``
     (sarsop: a gap, or "1%" of the lower bound; 1e-3), ``max_iterations``, ``time_limit``
     (seconds), ``max_memory`` (what a belief grid or a growing solver may take; "8G"),
-    ``threads``, ``sweep`` ("gauss-seidel" or "jacobi"), ``resolution`` (belief-mdp),
-    ``points`` and ``seed`` (pbvi, perseus), ``simulations``, ``particles``, ``depth``,
-    ``rollout_depth``, ``exploration`` and ``seed`` (pomcp; all but ``particles`` also
-    online, whose ``exploration`` is a fraction of the reward range).
+    ``threads`` (1 to 256), ``sweep`` ("gauss-seidel" or "jacobi"), ``resolution``
+    (belief-mdp), ``points`` and ``seed`` (pbvi, perseus), ``upper`` (sarsop: "sawtooth" or
+    "lp"), ``simulations``, ``particles``, ``depth``, ``rollout_depth``, ``rollout``
+    ("model" or "uniform"), ``exploration`` and ``seed`` (pomcp; all but ``particles`` and
+    ``rollout`` also online, whose ``exploration`` is a fraction of the reward range),
+    ``time_per_step`` (online: milliseconds per decision instead of simulations) and
+    ``decision_memory`` (online: bytes or a size such as "64M" for one decision's tree).
+    The catalog maps them onto the solver exactly as ``tandem solve`` maps its flags, with
+    the same messages (a keyword spelled ``points=`` where the command line says
+    ``--points``).
 
     The GIL is released while it runs. Ctrl-C stops the solver within a second and raises
     ``tandem.Interrupted``, whose ``partial`` is the best policy so far (termination
@@ -224,7 +234,9 @@ class Model:
     def to_string(self, format: str = "pomdp") -> str:
         """The model as the text of a "pomdp", "pomdpx" or (scenarios) "toml" file."""
     def save(self, path: _Path, format: Optional[str] = None) -> None:
-        """Writes the model to ``path`` (format from the extension, or ``format``)."""
+        """Writes the model to ``path`` (format from the extension, or ``format``), by the
+        rule of every output of tandem (see ``Policy.save``); the file the model was read
+        from is refused."""
     def __eq__(self, other: object) -> bool: ...
     def __hash__(self) -> int: ...
 
@@ -262,9 +274,10 @@ class Policy:
     ``Policy.load``; picklable with its model."""
 
     @staticmethod
-    def load(path: _Path, model: Model) -> Policy:
+    def load(path: _Path, model: Model, *, max_memory: Optional[_Size] = None) -> Policy:
         """Reads a tandem policy file (refused for another model) or a SARSOP ``.policy``
-        file (checked against the model, errors with file, line and column)."""
+        file (checked against the model, errors with file, line and column), to at most
+        ``max_memory`` bytes ("8G" by default); Ctrl-C stops the read."""
     def action(self, belief: Belief) -> int:
         """The action to take at ``belief`` (an index into ``model.action_names``)."""
     def value(self, belief: Belief) -> Optional[float]:
@@ -290,7 +303,10 @@ class Policy:
     def report(self) -> Optional[Report]:
         """The solve's report, for a policy solved in this process."""
     def save(self, path: _Path, format: Optional[str] = None) -> None:
-        """Writes the policy as "tandem" (default) or "sarsop" (alpha vectors only)."""
+        """Writes the policy as "tandem" (default) or "sarsop" (alpha vectors only), by the
+        rule of every output of tandem: a regular file atomically (keeping its mode), a link
+        through to its target, a FIFO or device written to and never replaced, a read-only
+        file or the model's own file refused."""
 
 class Report:
     """What a solve computed and why it stopped: the fields of ``tandem solve --json``.

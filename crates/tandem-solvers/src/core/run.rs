@@ -215,16 +215,25 @@ impl From<Stop> for TerminationReason {
     }
 }
 
-impl std::fmt::Display for TerminationReason {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
+impl TerminationReason {
+    /// The reason's one name, kebab-case, as every front end and file writes it:
+    /// `converged`, `iteration-limit`, `time-limit`, `interrupted`, `memory-limit`, `online`.
+    pub fn as_str(self) -> &'static str {
+        match self {
             TerminationReason::Converged => "converged",
-            TerminationReason::IterationLimit => "iteration limit reached",
-            TerminationReason::TimeLimit => "time limit reached",
+            TerminationReason::IterationLimit => "iteration-limit",
+            TerminationReason::TimeLimit => "time-limit",
             TerminationReason::Interrupted => "interrupted",
-            TerminationReason::MemoryLimit => "memory limit reached",
-            TerminationReason::Online => "plans online (no offline iterations)",
-        })
+            TerminationReason::MemoryLimit => "memory-limit",
+            TerminationReason::Online => "online",
+        }
+    }
+}
+
+impl std::fmt::Display for TerminationReason {
+    /// [`TerminationReason::as_str`].
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 

@@ -177,7 +177,7 @@ impl OnlineConfig {
 }
 
 /// The smallest tree ceiling accepted.
-const MIN_TREE_BYTES: u64 = 64 << 10;
+pub(crate) const MIN_TREE_BYTES: u64 = 64 << 10;
 
 const NONE: u32 = u32::MAX;
 

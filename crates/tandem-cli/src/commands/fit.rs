@@ -1,26 +1,21 @@
-//! `tandem fit`: fitting human types to recorded episodes (`tandem simulate --traces`), and
-//! the writing of those traces.
+//! `tandem fit`: fitting human types to recorded episodes (`tandem simulate --traces`, the
+//! studio's export), written as a scenario with `[[human_types]]`.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
-use indicatif::ProgressBar;
 use serde_json::{Value, json};
-use tandem_humans::HumanKind;
-use tandem_humans::fit::{Fit, FitConfig, FitKind, fit};
-use tandem_humans::record::parse_episodes;
+use tandem_humans::fit::{Fit, FitConfig, FitKind, fit as fit_types};
+use tandem_io::{Output, load_scenario, model_file, read_traces};
 use tandem_model::{Domain, Scenario};
-use tandem_pomdp::Policy;
-use tandem_sim::{
-    BatchConfig, BatchResult, DomainWorld, GenerativeWorld, episode_record, run_batch_traced,
-};
+use tandem_pomdp::parse_bytes;
 
+use super::{limits, print_json};
 use crate::UsageError;
-use crate::load::{Model, write_atomic};
 use crate::render;
 
 /// `tandem fit`.
@@ -52,59 +47,37 @@ pub struct FitArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// The most memory the traces may take when read (a stream, such as a pipe, is read to
+    /// at most this), e.g. 500M or 16G.
+    #[arg(long, value_name = "SIZE", value_parser = parse_bytes, default_value = "8G")]
+    pub max_memory: u64,
 }
 
-/// Reads a scenario named on the command line: an embedded name or a TOML file.
-fn scenario(spec: &str) -> Result<Scenario> {
-    if let Ok(s) = Scenario::embedded(spec) {
-        return Ok(s);
-    }
-    let path = Path::new(spec);
-    if !path.exists() {
-        return Err(UsageError(format!(
-            "`{spec}` is neither an embedded scenario nor a file (`tandem scenarios` lists the \
-             embedded ones)"
-        ))
-        .into());
-    }
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    Scenario::from_toml(&text)
-        .with_context(|| format!("{} is not a valid scenario", path.display()))
-}
-
-/// Runs `tandem fit`.
-pub fn run(args: FitArgs) -> Result<ExitCode> {
-    let scenario = scenario(&args.scenario)?;
+/// Runs `tandem fit`: the output is checked against the scenario file and every traces file
+/// before anything is read.
+pub fn fit(args: FitArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
+    let output = Output::flag("-o", &args.output);
+    output.check(
+        model_file(Some(&args.scenario))
+            .into_iter()
+            .chain(args.traces.iter().cloned()),
+    )?;
+    let limits = limits(args.max_memory, &interrupt);
+    let scenario = load_scenario(&args.scenario, &limits)?;
     let domain = Domain::new(scenario.clone())?;
-    let mut episodes = Vec::new();
-    for path in &args.traces {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        let read = parse_episodes(&text, &domain).with_context(|| {
-            format!(
-                "{} is not a traces file of {}",
-                path.display(),
-                scenario.name
-            )
-        })?;
-        episodes.extend(read);
-    }
+    let episodes = read_traces(&args.traces, &domain, &limits)?;
     let config = FitConfig {
         seed: args.seed,
         ..FitConfig::new(args.types, args.kinds.clone())
     };
-    let fitted = fit(&domain, &episodes, &config).map_err(|e| UsageError(e.to_string()))?;
+    let fitted = fit_types(&domain, &episodes, &config).map_err(|e| UsageError(e.to_string()))?;
     let mut typed = scenario.clone();
     typed.human_types = fitted.human_types();
     typed.validate()?;
     let text = format!("{}{}", header(&fitted, &args), typed.to_toml());
-    write_atomic(&args.output, |f| f.write_all(text.as_bytes()))?;
+    output.write_bytes(text.as_bytes())?;
     if args.json {
-        let v = fit_json(&fitted, &typed, &args);
-        let mut out = std::io::stdout().lock();
-        serde_json::to_writer_pretty(&mut out, &v)?;
-        writeln!(out)?;
+        print_json(&fit_json(&fitted, &typed, &args))?;
     } else {
         print!("{}", fit_text(&fitted, &typed, &args));
     }
@@ -290,58 +263,4 @@ fn fit_json(f: &Fit, typed: &Scenario, args: &FitArgs) -> Value {
 /// JSON has no infinity: an undetermined standard error is `null`.
 fn finite(v: f64) -> Value {
     if v.is_finite() { json!(v) } else { Value::Null }
-}
-
-/// A batch of a scenario's episodes whose records go, one JSON line each, to `path`
-/// (atomically, after the batch; an interrupted batch writes the episodes it finished).
-pub fn batch_with_traces(
-    model: &Model,
-    policy: &dyn Policy,
-    human: Option<HumanKind>,
-    config: BatchConfig,
-    bar: &ProgressBar,
-    interrupt: &AtomicBool,
-    path: &Path,
-) -> Result<BatchResult> {
-    let (Some(d), Some(human)) = (model.semantics(), human) else {
-        return Err(UsageError(format!(
-            "--traces applies to scenarios only; {} is a plain POMDP with no human",
-            model.label()
-        ))
-        .into());
-    };
-    let progress = |n: u64| bar.set_position(n);
-    let keep = |_, trace: &tandem_sim::Trace| {
-        episode_record(d, trace, Some(human))
-            .map(|r| serde_json::to_string(&r).expect("records serialise"))
-    };
-    let (result, lines) = match model {
-        // A scenario that was not enumerated: the same records from the generative world.
-        Model::Generative { planner, .. } => run_batch_traced(
-            || GenerativeWorld::of_kind(planner.generative(), human),
-            policy,
-            config,
-            &progress,
-            Some(interrupt),
-            &keep,
-        )?,
-        Model::Scenario { domain, momdp, .. } => run_batch_traced(
-            || DomainWorld::of_kind(domain, momdp, human),
-            policy,
-            config,
-            &progress,
-            Some(interrupt),
-            &keep,
-        )?,
-        // `semantics` is `None` for a plain POMDP, refused above.
-        Model::Pomdp { .. } => unreachable!("a plain POMDP has no domain"),
-    };
-    write_atomic(path, |f| {
-        let mut w = std::io::BufWriter::new(f);
-        for line in lines.iter().filter_map(|(_, l)| l.as_ref()) {
-            writeln!(w, "{line}")?;
-        }
-        w.flush()
-    })?;
-    Ok(result)
 }
