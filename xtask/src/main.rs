@@ -94,11 +94,10 @@ impl PeakMemory for ProcPeak {
     }
 }
 
-/// Writes `text` to `path` through a temporary file and a rename.
-fn write(path: &Path, text: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(&tmp, path)
+/// Writes `text` to `path` by the output rule every front end follows (`tandem-io`):
+/// atomically, keeping the file's mode, through a link, never replacing a device.
+fn write(path: &Path, text: &str) -> Result<(), tandem_io::Error> {
+    tandem_io::Output::new(path).write_bytes(text.as_bytes())
 }
 
 fn reproduce(check: bool) -> ExitCode {

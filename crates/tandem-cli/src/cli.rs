@@ -4,32 +4,12 @@
 use std::path::PathBuf;
 use std::str::FromStr;
 
-use clap::builder::PossibleValuesParser;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use tandem_humans::HumanKind;
 use tandem_pomdp::parse_bytes;
-use tandem_solvers::{Rollout, SolverKind, Sweep, Target, UpperBound, parse_target_gap};
+use tandem_solvers::{Target, parse_target_gap};
 
 use crate::progress::ProgressMode;
-
-/// The sweep order of value iteration.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum SweepArg {
-    /// In place, states in order (sequential).
-    GaussSeidel,
-    /// From the previous sweep's values, in parallel.
-    Jacobi,
-}
-
-/// What POMCP takes from the model beyond its sampled steps.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum RolloutArg {
-    /// Exact expected rewards, and the model's actions and values in rollouts (its bounds,
-    /// for a .pomdp file).
-    Model,
-    /// Sampled rewards, uniform random rollouts, 0 after the last step (the paper's).
-    Uniform,
-}
 
 /// The hand-written robots `simulate` and `watch` can run instead of a policy file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -72,24 +52,6 @@ impl FromStr for TargetGap {
         parse_target_gap(s)
             .map(TargetGap)
             .map_err(|_| BadGap(s.to_string()))
-    }
-}
-
-impl From<SweepArg> for Sweep {
-    fn from(s: SweepArg) -> Sweep {
-        match s {
-            SweepArg::GaussSeidel => Sweep::GaussSeidel,
-            SweepArg::Jacobi => Sweep::Jacobi,
-        }
-    }
-}
-
-impl From<RolloutArg> for Rollout {
-    fn from(r: RolloutArg) -> Rollout {
-        match r {
-            RolloutArg::Model => Rollout::Model,
-            RolloutArg::Uniform => Rollout::Uniform,
-        }
     }
 }
 
@@ -144,7 +106,7 @@ pub enum Command {
     /// Show a model's sizes, and for a scenario a drawing of its grid.
     Info(InfoArgs),
     /// Solve a model and write the policy to a file.
-    Solve(SolveArgs),
+    Solve(Box<SolveArgs>),
     /// Simulate a policy for many episodes and report every metric with its 95% interval.
     Simulate(SimulateArgs),
     /// The paper's experiment in one command: solve with QMDP, MMDP and the belief-MDP, and
@@ -208,8 +170,8 @@ pub struct SolveArgs {
     pub max_iterations: Option<u64>,
     /// Sweep order of value iteration: gauss-seidel (in place) or jacobi (parallel)
     /// [default: gauss-seidel].
-    #[arg(long, value_name = "KIND", value_enum, hide_possible_values = true)]
-    pub sweep: Option<SweepArg>,
+    #[arg(long, value_name = "KIND")]
+    pub sweep: Option<String>,
     /// Worker threads for parallel sweeps [default: all cores].
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
@@ -228,12 +190,7 @@ pub struct SolverArgs {
     /// The solver: qmdp, mmdp (scenarios only), belief-mdp, fib, blind, pbvi, perseus,
     /// sarsop, exact (tiny models only), pomcp or online (both plan online when simulated,
     /// and never enumerate a scenario) or value-iteration.
-    #[arg(
-        long,
-        value_name = "NAME",
-        value_parser = PossibleValuesParser::new(SolverKind::NAMES),
-        hide_possible_values = true
-    )]
+    #[arg(long, value_name = "NAME")]
     pub solver: String,
     /// The seed of pbvi's and perseus's exploration and of pomcp's and online's estimate at
     /// b0 [default: 0].
@@ -249,7 +206,7 @@ pub struct SolverArgs {
     /// sarsop: the upper bound between its belief points, sawtooth or lp (linear
     /// programming where a belief has at most 16 non-zero entries) [default: sawtooth].
     #[arg(long, value_name = "KIND")]
-    pub upper: Option<UpperBound>,
+    pub upper: Option<String>,
     /// pomcp and online: simulations per decision, the same plan for the same seed
     /// [default: 1000].
     #[arg(long, value_name = "N", conflicts_with = "time_per_step")]
@@ -271,8 +228,8 @@ pub struct SolverArgs {
     pub rollout_depth: Option<u32>,
     /// pomcp: model (the model's exact expected rewards, its actions and values in
     /// rollouts) or uniform (sampled rewards, random rollouts) [default: model].
-    #[arg(long, value_name = "KIND", value_enum, hide_possible_values = true)]
-    pub rollout: Option<RolloutArg>,
+    #[arg(long, value_name = "KIND")]
+    pub rollout: Option<String>,
     /// The UCB1 exploration constant; pomcp: absolute [default: (max R - min R) / 10 of the
     /// model]; online: relative to max R - min R [default: 0.1].
     #[arg(long, value_name = "C", allow_negative_numbers = true)]

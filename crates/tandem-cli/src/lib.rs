@@ -22,7 +22,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::{CommandFactory, FromArgMatches};
 
 // The value types of the flags, named so that tests can classify every flag.
-pub use cli::{ExportFormat, SweepArg, TargetGap};
+pub use cli::{ExportFormat, TargetGap};
 pub use progress::ProgressMode;
 
 /// An error in how the command was used (exit code 2).
@@ -65,7 +65,8 @@ pub fn main() -> ExitCode {
                 || e.downcast_ref::<tandem_io::Error>()
                     .is_some_and(tandem_io::Error::is_usage);
             let interrupted = is_interrupt(&e);
-            eprintln!("error: {}", chain(&e));
+            // Names and bytes from files never reach the terminal raw (NUL, ESC...).
+            eprintln!("error: {}", tandem_io::printable(&chain(&e)));
             ExitCode::from(match (usage, interrupted) {
                 (true, _) => 2,
                 (_, true) => 130,

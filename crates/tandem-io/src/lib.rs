@@ -106,12 +106,24 @@ impl Default for Limits {
 /// A name or a byte from a file, made safe to print: control characters (NUL, ESC, ...)
 /// are written as escapes, so that no message echoes raw bytes to a terminal.
 pub fn shown(text: &str) -> String {
-    if !text.chars().any(char::is_control) {
+    escaped(text, false)
+}
+
+/// A whole message made safe to print, as every front end shows it: control characters
+/// are escaped but for the line breaks and tabs of a message that spans lines (a TOML
+/// error's excerpt of the file).
+pub fn printable(message: &str) -> String {
+    escaped(message, true)
+}
+
+fn escaped(text: &str, keep_lines: bool) -> String {
+    let unsafe_char = |c: char| c.is_control() && !(keep_lines && (c == '\n' || c == '\t'));
+    if !text.chars().any(unsafe_char) {
         return text.to_string();
     }
     text.chars()
         .map(|c| {
-            if c.is_control() {
+            if unsafe_char(c) {
                 c.escape_default().to_string()
             } else {
                 c.to_string()

@@ -85,7 +85,7 @@ impl Output {
                 && m.dev() == meta.dev()
                 && m.ino() == meta.ino()
             {
-                let what = if self.path == input {
+                let what = if self.path == input || same_name(&self.path, input) {
                     "the input".to_string()
                 } else {
                     format!("the same file as the input {}", input.display())
@@ -187,6 +187,15 @@ fn resolve(path: &Path) -> Result<Target> {
         "cannot write {}: too many levels of symbolic links (a link loop?)",
         path.display()
     ))
+}
+
+/// Whether two paths name the same directory entry (their directories resolved, their last
+/// components compared as written): `./a` and `/abs/a`, but not a link and its target.
+fn same_name(a: &Path, b: &Path) -> bool {
+    let entry = |p: &Path| -> Option<PathBuf> {
+        Some(fs::canonicalize(parent(p)).ok()?.join(p.file_name()?))
+    };
+    matches!((entry(a), entry(b)), (Some(x), Some(y)) if x == y)
 }
 
 /// The directory a path's file sits in.

@@ -382,10 +382,11 @@ fn pomdp_error(shown_as: &str, bytes: &[u8], e: ParseError) -> Error {
     let mut error = if too_large {
         Error::caused(format!("cannot load {shown_as}"), &e)
     } else {
-        let hint = if looks_like_toml(bytes) {
+        // XML first: an XML declaration (`<?xml version="1.0"?>`) has an `=` too.
+        let hint = if looks_like_xml(bytes) {
+            " (it looks like XML, a .pomdpx file: .pomdpx files end in .pomdpx)"
+        } else if looks_like_toml(bytes) {
             " (it looks like a scenario TOML file: scenario files end in .toml)"
-        } else if looks_like_xml(bytes) {
-            " (it looks like XML: .pomdpx files end in .pomdpx)"
         } else {
             ""
         };
@@ -578,6 +579,20 @@ mod tests {
         assert!(
             e.message
                 .starts_with("t.pomdp is not a valid .pomdp file: line 1, column 10"),
+            "{}",
+            e.message
+        );
+    }
+
+    #[test]
+    fn a_pomdpx_file_named_pomdp_is_pointed_out_as_xml() {
+        let text = "<?xml version=\"1.0\"?>\n<pomdpx version=\"1.0\"></pomdpx>\n";
+        let e = model_from_text("pomdp", text, "tiger.pomdp", &Limits::default())
+            .err()
+            .unwrap();
+        assert!(
+            e.message
+                .starts_with("tiger.pomdp is not a valid .pomdp file (it looks like XML"),
             "{}",
             e.message
         );

@@ -40,6 +40,7 @@ mod generative;
 pub mod hash;
 mod joint;
 mod model;
+mod nearest;
 pub mod online;
 mod policy;
 
@@ -53,6 +54,7 @@ pub use format::{ParseError, parse_pomdp, to_pomdp_string, write_pomdp};
 pub use generative::{Step, sample_weighted, uniform_index, unit_f64};
 pub use joint::JointMdp;
 pub use model::{MAX_VALUE, Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows};
+pub use nearest::nearest;
 pub use online::{OnlineModel, OutcomePart, Outcomes, Particle, ParticleStep, SparseBelief};
 pub use policy::{
     AlphaVectorPolicy, AlphaVectors, Policy, TIE_TOLERANCE, first_best, value_at_initial,

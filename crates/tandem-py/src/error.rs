@@ -85,7 +85,8 @@ impl std::fmt::Display for Failure {
 impl From<Failure> for PyErr {
     fn from(failure: Failure) -> PyErr {
         Python::attach(|py| {
-            let err = Error::new_err(failure.message.clone());
+            // Names and bytes from files never reach a terminal raw (NUL, ESC...).
+            let err = Error::new_err(tandem_io::printable(&failure.message));
             let value = err.value(py);
             // Setting attributes on a fresh exception instance cannot fail short of memory
             // exhaustion, which Python reports on its own; the message is what matters.

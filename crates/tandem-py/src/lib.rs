@@ -11,6 +11,7 @@ mod error;
 mod load;
 mod model;
 mod policy;
+mod report;
 mod run;
 mod simulate;
 mod solve;
@@ -48,7 +49,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::Csr>()?;
     m.add_class::<belief::Belief>()?;
     m.add_class::<policy::Policy>()?;
-    m.add_class::<solve::Report>()?;
+    m.add_class::<report::Report>()?;
     m.add_class::<simulate::Metric>()?;
     m.add_class::<simulate::Simulation>()?;
     m.add_function(wrap_pyfunction!(model::load_model, m)?)?;

@@ -271,8 +271,10 @@ pub fn index_of(names: &Names, arg: &Bound<'_, PyAny>, what: &str) -> PyResult<u
 }
 
 /// A table argument of `from_arrays`: dense, or compressed sparse rows.
-enum TableArg {
-    Dense(Vec<f64>, [usize; 3]),
+enum TableArg<'py> {
+    /// A dense array, read in place (never copied: a broadcast array of 10^10 entries
+    /// takes no memory in numpy and must take none here).
+    Dense(PyArrayLike3<'py, f64, AllowTypeChange>, [usize; 3]),
     Sparse(RawRows, Option<usize>),
 }
 
@@ -303,7 +305,12 @@ fn float_array(arg: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
 /// Reads T or O: a scipy sparse matrix (or anything with `indptr`, `indices`, `data`, such
 /// as `tandem.CSR`), a tuple `(data, indices, indptr)` as scipy's constructor takes, or a
 /// dense array-like of three dimensions.
-fn table_arg(py: Python<'_>, table: &str, arg: &Bound<'_, PyAny>) -> PyResult<TableArg> {
+fn table_arg<'py>(
+    py: Python<'py>,
+    table: &str,
+    arg: &Bound<'py, PyAny>,
+    max_bytes: u64,
+) -> PyResult<TableArg<'py>> {
     let mut arg = arg.clone();
     if arg.hasattr("tocsr")? && !arg.hasattr("indptr")? {
         arg = arg.call_method0("tocsr")?;
@@ -342,15 +349,29 @@ fn table_arg(py: Python<'_>, table: &str, arg: &Bound<'_, PyAny>) -> PyResult<Ta
              tuple (data, indices, indptr)"
         ))
     })?;
-    let view = dense.as_array();
-    let (a, b, c) = view.dim();
-    Ok(TableArg::Dense(view.iter().copied().collect(), [a, b, c]))
+    let (a, b, c) = dense.as_array().dim();
+    check_dense(table, &[a, b, c], max_bytes)?;
+    Ok(TableArg::Dense(dense, [a, b, c]))
 }
 
-fn dense_to_rows(values: Vec<f64>, shape: [usize; 3]) -> tandem_pomdp::SparseRows {
-    let view = numpy::ndarray::ArrayView3::from_shape(shape, &values)
-        .expect("the shape is the array's own");
-    arrays::dense_rows(view)
+/// Refuses, before reading it, a dense table whose entries as float64 would take more than
+/// the limit (a model built from it holds at least its non-zero entries, and reading it
+/// visits them all).
+fn check_dense(table: &str, shape: &[usize], max_bytes: u64) -> PyResult<()> {
+    let entries = shape
+        .iter()
+        .try_fold(1u64, |n, &d| n.checked_mul(d as u64))
+        .unwrap_or(u64::MAX);
+    let bytes = entries.saturating_mul(8);
+    if bytes > max_bytes {
+        return Err(error(format!(
+            "{table} has shape {shape:?}: {entries} entries, {} as float64, more than the limit \
+             of {} (raise it with max_memory=, or give the table as sparse rows)",
+            tandem_pomdp::Bytes(bytes),
+            tandem_pomdp::Bytes(max_bytes)
+        )));
+    }
+    Ok(())
 }
 
 #[pymethods]
@@ -370,7 +391,7 @@ impl Model {
     /// are renormalised); a bad number raises `tandem.Error` naming its state, action and
     /// observation.
     #[staticmethod]
-    #[pyo3(signature = (transitions, observations, rewards, discount, start, *, states = None, actions = None, observation_names = None, name = None))]
+    #[pyo3(signature = (transitions, observations, rewards, discount, start, *, states = None, actions = None, observation_names = None, name = None, max_memory = None))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
         py: Python<'_>,
@@ -383,8 +404,11 @@ impl Model {
         actions: Option<Vec<String>>,
         observation_names: Option<Vec<String>>,
         name: Option<String>,
+        max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Model> {
+        let limit = max_bytes(max_memory)?;
         let (n_s, n_a) = rewards.as_array().dim();
+        check_dense("R", &[n_s, n_a], limit)?;
         if n_s == 0 || n_a == 0 {
             return Err(error(format!(
                 "R has shape ({n_s}, {n_a}); a model needs at least one state and one action"
@@ -392,18 +416,18 @@ impl Model {
         }
         let rewards: Vec<f64> = rewards.as_array().iter().copied().collect();
         let start = start.as_array().to_vec();
-        let t = table_arg(py, "T", transitions)?;
-        let o = table_arg(py, "O", observations)?;
+        let t = table_arg(py, "T", transitions, limit)?;
+        let o = table_arg(py, "O", observations, limit)?;
         let row_name = |r: usize| format!("s={}, a={}", r / n_a, r % n_a);
         let transitions = match t {
-            TableArg::Dense(values, shape) => {
+            TableArg::Dense(dense, shape) => {
                 if shape != [n_a, n_s, n_s] {
                     return Err(error(format!(
                         "T has shape {shape:?}; with R of shape (S, A) = ({n_s}, {n_a}) it must \
                          be (A, S, S) = [{n_a}, {n_s}, {n_s}], indexed [a, s, s']"
                     )));
                 }
-                dense_to_rows(values, shape)
+                arrays::dense_rows(dense.as_array())
             }
             TableArg::Sparse(raw, cols) => {
                 if let Some(c) = cols
@@ -417,7 +441,7 @@ impl Model {
             }
         };
         let (observation_rows, n_z) = match o {
-            TableArg::Dense(values, shape) => {
+            TableArg::Dense(dense, shape) => {
                 if shape[0] != n_a || shape[1] != n_s || shape[2] == 0 {
                     return Err(error(format!(
                         "O has shape {shape:?}; with R of shape (S, A) = ({n_s}, {n_a}) it must \
@@ -425,7 +449,7 @@ impl Model {
                     )));
                 }
                 let z = shape[2];
-                (dense_to_rows(values, shape), z)
+                (arrays::dense_rows(dense.as_array()), z)
             }
             TableArg::Sparse(raw, cols) => {
                 let z = cols

@@ -18,7 +18,7 @@ use tandem_solvers::{SolvedPolicy, SolverSpec};
 use crate::belief::Belief;
 use crate::error::{Failure, error};
 use crate::model::Model;
-use crate::solve::Report;
+use crate::report::Report;
 
 /// What acts: a tandem policy (any solver's) or SARSOP's alpha vectors.
 pub(crate) enum Acting {

@@ -350,9 +350,15 @@ impl fmt::Display for SolverSpec {
     }
 }
 
-/// A name that is not one of [`SolverKind::NAMES`].
+/// A name that is not one of [`SolverKind::NAMES`] (its message suggests the nearest).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown solver `{0}`; the solvers are {names}", names = SolverKind::NAMES.join(", "))]
+#[error(
+    "unknown solver `{0}`{hint}; the solvers are {names}",
+    hint = tandem_pomdp::nearest(&self.0, &SolverKind::NAMES)
+        .map(|n| format!(" (did you mean `{n}`?)"))
+        .unwrap_or_default(),
+    names = SolverKind::NAMES.join(", ")
+)]
 pub struct UnknownSolver(pub String);
 
 impl FromStr for SolverSpec {

@@ -43,7 +43,7 @@ pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
         Command::Scenarios => scenarios::scenarios(),
         Command::Scenario { name } => scenarios::scenario(&name),
         Command::Info(args) => info::info(args, interrupt),
-        Command::Solve(args) => solve::solve(args, interrupt),
+        Command::Solve(args) => solve::solve(*args, interrupt),
         Command::Simulate(args) => simulate::simulate(args, interrupt),
         Command::Run(args) => run::run(args, interrupt),
         Command::Watch(args) => watch::watch(args),

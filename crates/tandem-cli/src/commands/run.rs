@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 use tandem_humans::HumanKind;
 use tandem_io::{Enumerate, Model};
 use tandem_sim::BatchConfig;
-use tandem_solvers::{SolverKind, Sweep, TerminationReason};
+use tandem_solvers::{SolverKind, TerminationReason};
 
 use super::solve::{RunFlags, plan, run_solver};
 use super::{batch, check_values, horizon, model_as, print_json, summary_json, with_threads};
@@ -180,7 +180,7 @@ fn run_solve(
         max_iterations: None,
         time_limit: None,
         max_bytes: args.model.max_memory,
-        sweep: Some(Sweep::GaussSeidel),
+        sweep: Some("gauss-seidel".to_string()),
         resolution: (solver == "belief-mdp").then_some(args.resolution),
     };
     let plan = plan(&SolverArgs::named(solver), &flags, Arc::clone(interrupt))?;

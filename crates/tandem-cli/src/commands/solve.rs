@@ -13,7 +13,8 @@ use serde_json::json;
 use tandem_io::{Enumerate, Model, Output, model_file, report_json, save_policy};
 use tandem_pomdp::Bytes;
 use tandem_solvers::{
-    Budget, Progress, Report, Settings, Solved, SolverSpec, Spelling, Target, TerminationReason,
+    Budget, Progress, Report, Settings, SettingsError, Solved, SolverSpec, Spelling, Target,
+    TerminationReason, parse_rollout, parse_sweep, parse_upper,
 };
 
 use super::{check_values, model_as, print_json, with_threads};
@@ -32,8 +33,8 @@ pub struct RunFlags {
     pub time_limit: Option<f64>,
     /// `--max-memory`, in bytes.
     pub max_bytes: u64,
-    /// `--sweep`.
-    pub sweep: Option<tandem_solvers::Sweep>,
+    /// `--sweep`, as given.
+    pub sweep: Option<String>,
     /// `--resolution`.
     pub resolution: Option<u32>,
 }
@@ -46,31 +47,42 @@ pub struct SolvePlan {
     pub budget: Budget,
 }
 
-/// The catalog's settings that the flags give (each `None` where the flag is absent).
-fn settings(args: &SolverArgs, flags: &RunFlags) -> Settings {
-    Settings {
+/// The catalog's settings that the flags give (each `None` where the flag is absent), the
+/// names among them read by the catalog's own readers (so that a bad one gets the message
+/// Python gets too).
+fn settings(args: &SolverArgs, flags: &RunFlags) -> Result<Settings, SettingsError> {
+    Ok(Settings {
         epsilon: flags.epsilon,
         target_gap: args.target_gap.map(|g| g.0),
         max_iterations: flags.max_iterations,
-        sweep: flags.sweep,
+        sweep: parsed(&flags.sweep, parse_sweep)?,
         resolution: flags.resolution,
         seed: args.seed,
         points: args.points,
-        upper: args.upper,
+        upper: parsed(&args.upper, parse_upper)?,
         simulations: args.simulations,
         time_per_step: args.time_per_step,
         particles: args.particles,
         depth: args.depth,
         rollout_depth: args.rollout_depth,
-        rollout: args.rollout.map(Into::into),
+        rollout: parsed(&args.rollout, parse_rollout)?,
         exploration: args.exploration,
         decision_memory: args.decision_memory,
-    }
+    })
+}
+
+/// A named setting read by the catalog's reader `parse`, if given.
+fn parsed<T>(
+    given: &Option<String>,
+    parse: fn(&str) -> Result<T, SettingsError>,
+) -> Result<Option<T>, SettingsError> {
+    given.as_deref().map(parse).transpose()
 }
 
 /// The specification and budget of a solve, from its flags.
 pub fn plan(args: &SolverArgs, flags: &RunFlags, interrupt: Arc<AtomicBool>) -> Result<SolvePlan> {
-    let spec = SolverSpec::from_settings(&args.solver, &settings(args, flags))
+    let spec = settings(args, flags)
+        .and_then(|s| SolverSpec::from_settings(&args.solver, &s))
         .map_err(|e| UsageError(e.message(Spelling::Flag)))?;
     let mut budget = Budget::unlimited()
         .with_interrupt(interrupt)
@@ -143,7 +155,7 @@ pub fn solve(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
         max_iterations: args.max_iterations,
         time_limit: args.time_limit,
         max_bytes: args.model.max_memory,
-        sweep: args.sweep.map(Into::into),
+        sweep: args.sweep.clone(),
         resolution: args.resolution,
     };
     let plan = plan(&args.solver, &flags, Arc::clone(&interrupt))?;

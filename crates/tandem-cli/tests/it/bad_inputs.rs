@@ -578,7 +578,7 @@ fn every_bad_input_gets_its_exit_code_and_a_clear_message() {
             vec![],
             &["solve", "--solver", "pomcpp", "-o", "x.policy"],
             2,
-            "a similar value exists: 'pomcp'",
+            "unknown solver `pomcpp` (did you mean `pomcp`?)",
         ),
         case(
             "unknown human",
@@ -699,7 +699,7 @@ fn every_bad_input_gets_its_exit_code_and_a_clear_message() {
                 "solve", "--solver", "qmdp", "--sweep", "random", "-o", "x.policy",
             ],
             2,
-            "[possible values: gauss-seidel, jacobi]",
+            "--sweep random: unknown sweep order (use gauss-seidel or jacobi)",
         ),
         // Reading is bounded by --max-memory
         case(

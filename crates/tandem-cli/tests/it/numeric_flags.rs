@@ -9,7 +9,7 @@ use std::any::TypeId;
 use std::path::{Path, PathBuf};
 
 use clap::Arg;
-use tandem_cli::{ExportFormat, ProgressMode, SweepArg, TargetGap};
+use tandem_cli::{ExportFormat, ProgressMode, TargetGap};
 use tandem_humans::HumanKind;
 use tandem_humans::fit::FitKind;
 
@@ -47,15 +47,12 @@ fn kind(arg: &Arg) -> Kind {
         TypeId::of::<String>(),
         TypeId::of::<PathBuf>(),
         TypeId::of::<bool>(),
-        TypeId::of::<SweepArg>(),
         TypeId::of::<ExportFormat>(),
         TypeId::of::<tandem_cli::cli::PolicyFormat>(),
         TypeId::of::<FitKind>(),
         TypeId::of::<HumanKind>(),
         TypeId::of::<ProgressMode>(),
-        TypeId::of::<tandem_cli::cli::RolloutArg>(),
         TypeId::of::<tandem_cli::cli::BaselineArg>(),
-        TypeId::of::<tandem_solvers::UpperBound>(),
     ]) {
         Kind::Other
     } else {

@@ -144,12 +144,15 @@ class Model:
         actions: Optional[Sequence[str]] = None,
         observation_names: Optional[Sequence[str]] = None,
         name: Optional[str] = None,
+        max_memory: Optional[_Size] = None,
     ) -> Model:
         """A plain POMDP from arrays. ``transitions``: dense ``T[a, s, s']`` of shape
         (A, S, S), or sparse rows ``s*A + a`` over s' (a scipy sparse matrix, a ``CSR``, or
         a tuple ``(data, indices, indptr)``); ``observations``: dense ``O[a, s', z]`` of
         shape (A, S, Z), or sparse rows ``s'*A + a`` over z; ``rewards``: (S, A);
-        ``start``: the initial distribution. Raises ``tandem.Error`` naming the bad entry."""
+        ``start``: the initial distribution. A dense table whose entries as float64 exceed
+        ``max_memory`` ("8G" by default) is refused before it is read (a broadcast array
+        is read in place, never copied). Raises ``tandem.Error`` naming the bad entry."""
     @staticmethod
     def from_pomdp(
         text: str, *, name: str = "<string>", max_memory: Optional[_Size] = None

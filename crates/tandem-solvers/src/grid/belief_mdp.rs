@@ -89,21 +89,26 @@ impl BeliefMdp {
         budget: &Budget,
     ) -> Result<Self, SolverError> {
         check_discounted("belief-mdp", model.discount())?;
-        let grid = FreudenthalGrid::new(&model, config.resolution, u64::MAX)?;
-        let vertices = grid.len() as u64;
+        // Sized before anything is allocated: the vertices are counted in closed form, and
+        // a grid whose estimate (the MDP's rows and the grid's own tables) passes the limit
+        // is refused at once, however large its resolution.
+        let vertices = grid_vertices(&model, config.resolution);
         // Every row has at least one entry: rewards, offsets, one (column, probability),
         // and the two value buffers.
-        let per_vertex = model.num_actions() as u64 * (8 + 8 + 12) + 16;
-        let estimate = vertices.saturating_mul(per_vertex);
+        let per_vertex = model.num_actions() as u128 * (8 + 8 + 12) + 16;
+        let estimate = vertices
+            .saturating_mul(per_vertex)
+            .saturating_add(FreudenthalGrid::table_bytes(&model, config.resolution));
         let limit = budget.memory_limit().map_or(u64::MAX, |l| l as u64);
-        if estimate > limit {
+        if config.resolution > 0 && vertices <= u32::MAX as u128 && estimate > limit as u128 {
             return Err(SolverError::GridTooManyBytes {
                 resolution: config.resolution,
-                vertices,
-                bytes: estimate,
+                vertices: vertices as u64,
+                bytes: u64::try_from(estimate).unwrap_or(u64::MAX),
                 limit,
             });
         }
+        let grid = FreudenthalGrid::new(&model, config.resolution, u64::MAX)?;
         let mdp = build(&model, &grid, limit, budget)?;
         Ok(BeliefMdp {
             table: ValueTable::new(grid.len(), config.sweep),

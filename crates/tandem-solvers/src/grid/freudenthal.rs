@@ -55,10 +55,14 @@ struct Binomials {
 }
 
 impl Binomials {
-    fn new(rows: usize, m: usize) -> Self {
+    fn new(rows: usize, m: usize) -> Option<Self> {
         // A grid over single values never looks anything up; do not size by m then.
         let width = if rows >= 2 { m + 1 } else { 1 };
-        let mut table = vec![0u64; rows * width];
+        let mut table = Vec::new();
+        // Refused, not aborted, when the allocator cannot give it (a resolution beyond any
+        // memory, under a memory limit set higher than the machine has).
+        table.try_reserve_exact(rows.checked_mul(width)?).ok()?;
+        table.resize(rows * width, 0u64);
         for k in 0..rows {
             for t in 0..width {
                 table[k * width + t] = match (k, t) {
@@ -69,7 +73,7 @@ impl Binomials {
                 };
             }
         }
-        Binomials { width, table }
+        Some(Binomials { width, table })
     }
 
     #[inline]
@@ -136,8 +140,34 @@ impl FreudenthalGrid {
             resolution,
             hidden_len: (0..n_x).map(|x| model.hidden_len(x) as u32).collect(),
             vertex_start,
-            binomials: Binomials::new(max_n, resolution as usize),
+            binomials: Binomials::new(max_n, resolution as usize).ok_or(
+                SolverError::GridTooManyBytes {
+                    resolution,
+                    vertices: vertices as u64,
+                    bytes: u64::try_from(FreudenthalGrid::table_bytes(model, resolution))
+                        .unwrap_or(u64::MAX),
+                    limit: u64::MAX,
+                },
+            )?,
         })
+    }
+
+    /// The bytes [`FreudenthalGrid::new`] allocates for the grids of `resolution` over
+    /// `model` (the vertex offsets, the sizes and the binomial table), computed without
+    /// allocating, saturating at `u128::MAX`.
+    pub fn table_bytes(model: &Momdp, resolution: u32) -> u128 {
+        let n_x = model.num_observed() as u128;
+        let max_n = (0..model.num_observed())
+            .map(|x| model.hidden_len(x))
+            .max()
+            .unwrap_or(1)
+            .max(1) as u128;
+        let width = if max_n >= 2 {
+            resolution as u128 + 1
+        } else {
+            1
+        };
+        (n_x + 1) * 8 + n_x * 4 + max_n.saturating_mul(width).saturating_mul(8)
     }
 
     /// The resolution m.
