@@ -90,6 +90,12 @@ pub struct Cli {
 pub enum Command {
     /// List the embedded scenarios.
     Scenarios,
+    /// List the solvers, what each is and the settings it takes.
+    Solvers {
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Print an embedded scenario as TOML (a starting point for your own).
     ///
     /// In a scenario file `name`, `width`, `height`, `box`, `objects`, `robot_start`,
@@ -187,9 +193,9 @@ pub struct SolveArgs {
 /// search and online solvers (each refused with a solver it does not apply to).
 #[derive(Clone, Debug, Args)]
 pub struct SolverArgs {
-    /// The solver: qmdp, mmdp (scenarios only), belief-mdp, fib, blind, pbvi, perseus,
-    /// sarsop, exact (tiny models only), pomcp or online (both plan online when simulated,
-    /// and never enumerate a scenario) or value-iteration.
+    /// The solver: one of `tandem solvers` (qmdp, mmdp for scenarios, belief-mdp, fib,
+    /// blind, pbvi, perseus, sarsop, exact for tiny models, pomcp and online, which plan at
+    /// every step and never enumerate a scenario, value-iteration).
     #[arg(long, value_name = "NAME")]
     pub solver: String,
     /// The seed of pbvi's and perseus's exploration and of pomcp's and online's estimate at

@@ -42,6 +42,11 @@ impl std::error::Error for UsageError {}
 pub fn main() -> ExitCode {
     // A bug must still end with one line, not a backtrace.
     std::panic::set_hook(Box::new(|info| {
+        // `tandem scenarios | head`: the reader left; stop quietly, as a program killed by
+        // SIGPIPE does (Rust ignores the signal, so the write fails and `println!` panics).
+        if info.to_string().contains("Broken pipe") {
+            std::process::exit(141);
+        }
         eprintln!("error: internal error (a bug in tandem, please report it): {info}");
     }));
     let parsed = command()
@@ -60,6 +65,15 @@ pub fn main() -> ExitCode {
     install_interrupt(Arc::clone(&interrupt));
     match commands::run(cli.command, interrupt) {
         Ok(code) => code,
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
+            // The reader of stdout left (`| head`): stop quietly, as SIGPIPE would.
+            ExitCode::from(141)
+        }
         Err(e) => {
             let usage = e.downcast_ref::<UsageError>().is_some()
                 || e.downcast_ref::<tandem_io::Error>()

@@ -37,6 +37,26 @@ fn scenario(name: &str) -> PyResult<String> {
         .map_err(|e| error(e.to_string()))
 }
 
+/// The solver catalog: for each solver (in `tandem solvers`' order) its name, what it is,
+/// and the keyword settings `tandem.solve` takes for it (beside `max_iterations`,
+/// `time_limit`, `max_memory` and `threads`, which every solver takes).
+#[pyfunction]
+fn solvers() -> Vec<(String, String, Vec<String>)> {
+    use tandem_solvers::{Setting, SolverKind};
+    SolverKind::NAMES
+        .iter()
+        .filter_map(|&name| SolverKind::from_name(name).map(|k| (name, k)))
+        .map(|(name, kind)| {
+            let settings = Setting::ALL
+                .iter()
+                .filter(|s| s.applies(&kind) && **s != Setting::MaxIterations)
+                .map(|s| s.name().replace('-', "_"))
+                .collect();
+            (name.to_string(), kind.description().to_string(), settings)
+        })
+        .collect()
+}
+
 /// The native part of the `tandem` package.
 #[pymodule]
 #[pyo3(name = "_tandem")]
@@ -58,6 +78,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate::simulate_py, m)?)?;
     m.add_function(wrap_pyfunction!(solve::solve, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(solvers, m)?)?;
     m.add_function(wrap_pyfunction!(scenario, m)?)?;
     Ok(())
 }

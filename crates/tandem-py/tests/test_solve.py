@@ -182,3 +182,20 @@ def test_the_gil_is_released_while_solving(shared):
     finally:
         t.join()
     assert e.value.partial.report.termination == "interrupted"
+
+
+def test_the_catalog_lists_every_solver_with_the_keywords_it_takes(tiger):
+    catalog = {name: (what, settings) for name, what, settings in tandem.solvers()}
+    assert list(catalog) == [
+        "qmdp", "mmdp", "belief-mdp", "fib", "blind", "pbvi", "perseus", "sarsop", "exact",
+        "pomcp", "online", "value-iteration",
+    ]
+    assert catalog["sarsop"][1] == ["target_gap", "upper"]
+    assert catalog["pomcp"][1] == [
+        "epsilon", "seed", "simulations", "particles", "depth", "rollout_depth", "rollout",
+        "exploration",
+    ]
+    # A listed keyword is accepted, one not listed refused.
+    tandem.solve(tiger, "pbvi", points=20, seed=3, max_iterations=2)
+    with pytest.raises(tandem.Error):
+        tandem.solve(tiger, "qmdp", points=20)

@@ -210,6 +210,34 @@ impl SolverKind {
         }
     }
 
+    /// What the solver is, in a line (for `tandem solvers` and the docs).
+    pub fn description(&self) -> &'static str {
+        match self {
+            SolverKind::ValueIteration { .. } => {
+                "MDP value iteration on the full state, as if the hidden part were seen"
+            }
+            SolverKind::Qmdp { .. } => "QMDP: the MDP's action values weighed by the belief",
+            SolverKind::Mmdp { .. } => {
+                "the MMDP over joint robot-human actions, the robot's part executed (scenarios)"
+            }
+            SolverKind::BeliefMdp(_) => {
+                "the Freudenthal belief-grid MDP at a fixed resolution (Lovejoy)"
+            }
+            SolverKind::Fib { .. } => "the fast informed bound (an upper bound)",
+            SolverKind::Blind { .. } => "the best blind policy (a lower bound)",
+            SolverKind::Pbvi(_) => "point-based value iteration over a growing belief set",
+            SolverKind::Perseus(_) => "Perseus: randomised point-based backups",
+            SolverKind::Sarsop(_) => {
+                "heuristic search with both bounds (SARSOP-style), anytime, to a gap target"
+            }
+            SolverKind::Exact(_) => "exact value iteration with incremental pruning (tiny models)",
+            SolverKind::Pomcp(_) => "POMCP: Monte-Carlo tree search over particles, at every step",
+            SolverKind::Online(_) => {
+                "a belief-tree search with exact branching at every step, on any model size"
+            }
+        }
+    }
+
     /// The solver called `name`, with its default settings.
     pub fn from_name(name: &str) -> Option<SolverKind> {
         let gs = Sweep::GaussSeidel;

@@ -41,6 +41,7 @@ pub use fit::FitArgs;
 pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     match command {
         Command::Scenarios => scenarios::scenarios(),
+        Command::Solvers { json } => scenarios::solvers(json),
         Command::Scenario { name } => scenarios::scenario(&name),
         Command::Info(args) => info::info(args, interrupt),
         Command::Solve(args) => solve::solve(*args, interrupt),

@@ -1,10 +1,16 @@
-//! `tandem scenarios` and `tandem scenario`: the embedded scenarios, and one as TOML.
+//! `tandem scenarios`, `tandem scenario` and `tandem solvers`: the embedded scenarios, one
+//! as TOML, and the solver catalog (every name, description and setting from the catalog
+//! itself, so that a new solver shows here without touching this crate).
 
 use std::process::ExitCode;
 
 use anyhow::Result;
 use tandem_model::Scenario;
 
+use serde_json::json;
+use tandem_solvers::{Setting, SolverKind};
+
+use super::print_json;
 use crate::UsageError;
 use crate::render;
 
@@ -34,5 +40,39 @@ pub fn scenarios() -> Result<ExitCode> {
 pub fn scenario(name: &str) -> Result<ExitCode> {
     let s = Scenario::embedded(name).map_err(|e| UsageError(e.to_string()))?;
     print!("{}", s.to_toml());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `tandem solvers`: the catalog, a row per solver with its settings' flags.
+pub fn solvers(as_json: bool) -> Result<ExitCode> {
+    let catalog: Vec<(&str, &str, Vec<&str>)> = SolverKind::NAMES
+        .iter()
+        .filter_map(|&name| SolverKind::from_name(name).map(|k| (name, k)))
+        .map(|(name, kind)| {
+            let settings = Setting::ALL
+                .iter()
+                .filter(|s| s.applies(&kind) && **s != Setting::MaxIterations)
+                .map(|s| s.name())
+                .collect();
+            (name, kind.description(), settings)
+        })
+        .collect();
+    if as_json {
+        let solvers: Vec<_> = catalog
+            .iter()
+            .map(|(name, what, settings)| {
+                json!({ "name": name, "description": what, "settings": settings })
+            })
+            .collect();
+        print_json(&json!({ "solvers": solvers }))?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let width = catalog.iter().map(|(n, _, _)| n.len()).max().unwrap_or(0) + 2;
+    for (name, what, settings) in &catalog {
+        let flags: Vec<String> = settings.iter().map(|s| format!("--{s}")).collect();
+        println!("{name:width$}{what}");
+        println!("{:width$}settings: {}", "", flags.join(" "));
+    }
+    println!("(every solver also takes --max-iterations, --time-limit and --max-memory)");
     Ok(ExitCode::SUCCESS)
 }

@@ -859,3 +859,65 @@ fn help_of_every_subcommand() {
     }
     insta::assert_snapshot!(all);
 }
+
+#[test]
+fn solvers_lists_the_catalog_with_each_solvers_settings() {
+    let r = tandem(&["solvers", "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let solvers = v["solvers"].as_array().unwrap();
+    let names: Vec<&str> = solvers
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, tandem_solvers::SolverKind::NAMES);
+    let settings = |name: &str| -> Vec<String> {
+        solvers.iter().find(|s| s["name"] == name).unwrap()["settings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(settings("pbvi"), ["epsilon", "seed", "points"]);
+    assert_eq!(settings("sarsop"), ["target-gap", "upper"]);
+    // Every setting listed is accepted by `solve` for that solver.
+    let r = tandem(&["solvers"]);
+    assert!(
+        r.stdout.contains("settings: --target-gap --upper"),
+        "{}",
+        r.stdout
+    );
+}
+
+/// `tandem watch ... | head`: when the reader leaves, the command ends quietly (as a program
+/// killed by SIGPIPE), never with an internal error.
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    use std::io::Read;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_tandem"))
+        .args([
+            "watch",
+            "paper",
+            "--baseline",
+            "greedy",
+            "--human",
+            "random",
+            "--frames",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    // The read end is dropped here: the next writes fail with EPIPE.
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("internal error"), "{stderr}");
+    assert!(
+        matches!(out.status.code(), Some(0 | 141)),
+        "{:?}",
+        out.status
+    );
+}

@@ -36,6 +36,7 @@ from ._tandem import (
     scenarios,
     simulate,
     solve,
+    solvers,
 )
 
 __all__ = [
@@ -54,4 +55,5 @@ __all__ = [
     "scenarios",
     "simulate",
     "solve",
+    "solvers",
 ]

@@ -37,6 +37,11 @@ def load(name_or_path: _Path, *, max_memory: Optional[_Size] = None) -> Model:
     that would take more than ``max_memory`` (bytes, or a size such as "8G"; "8G" by
     default) are refused before they are built. Raises ``tandem.Error``."""
 
+def solvers() -> List[Tuple[str, str, List[str]]]:
+    """The solver catalog, as ``tandem solvers`` lists it: for each solver its name, what it
+    is, and the keyword settings ``solve`` takes for it (beside ``max_iterations``,
+    ``time_limit``, ``max_memory`` and ``threads``, which every solver takes)."""
+
 def scenarios() -> List[str]:
     """The embedded scenarios: "paper" (the paper's setting, grid-5), then "grid-3" ...
     "grid-12"."""
