@@ -59,7 +59,7 @@ impl FromStr for TargetGap {
 /// human's intention, solve it, and simulate it against scripted humans.
 ///
 /// MODEL is an embedded scenario (`tandem scenarios` lists them; `paper` when omitted), a
-/// scenario TOML file, or a Cassandra `.pomdp` file.
+/// scenario TOML file, a Cassandra `.pomdp` file or a SARSOP `.pomdpx` file.
 #[derive(Debug, Parser)]
 #[command(
     name = "tandem",
@@ -133,7 +133,8 @@ pub enum Command {
 /// Flags shared by the commands that build a model.
 #[derive(Debug, Args)]
 pub struct ModelArgs {
-    /// An embedded scenario, a scenario TOML file or a .pomdp file [default: paper].
+    /// An embedded scenario, a scenario TOML file, a .pomdp or a .pomdpx file [default:
+    /// paper].
     pub model: Option<String>,
     /// The most memory a model or belief grid may take (and pbvi, perseus or sarsop may grow to before stopping), e.g. 500M or 16G.
     #[arg(long, value_name = "SIZE", value_parser = parse_bytes, default_value = "8G")]

@@ -64,6 +64,16 @@ pub mod policy_file;
 mod search;
 mod settings;
 
+/// The crate's README, whose example runs as a doctest.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
+/// The user guide's page on adding a solver, whose example runs as a doctest.
+#[doc = include_str!("../../../docs/adding-a-solver.md")]
+#[cfg(doctest)]
+pub struct AddingASolverDoctests;
+
 pub use bounds::blind::BlindBound;
 pub use bounds::fib::FastInformedBound;
 pub use bounds::sawtooth::Sawtooth;

@@ -3,6 +3,7 @@
 mod bad_inputs;
 mod cli;
 mod common;
+mod docs;
 mod formats;
 mod frontends;
 mod interrupt;
