@@ -149,7 +149,7 @@ impl RecordedX {
 
 /// A recorded step, checked: the x before it and both actions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Step {
+pub struct CheckedStep {
     /// The observed part before the step.
     pub x: Observed,
     /// The human's action.
@@ -164,7 +164,7 @@ pub struct Episode {
     /// Where it was read: the line of its file (from 1).
     pub line: usize,
     /// Every step; each step's x' is the next step's x (the last one's is `end`).
-    pub steps: Vec<Step>,
+    pub steps: Vec<CheckedStep>,
     /// The observed part after the last step.
     pub end: Observed,
     /// The simulated human, if the record says.
@@ -271,7 +271,7 @@ pub fn check_episode(
     let mut steps = Vec::with_capacity(record.steps.len());
     for (t, s) in record.steps.iter().enumerate() {
         let x = s.x.observed(domain).map_err(|p| problem(t, p))?;
-        steps.push(Step {
+        steps.push(CheckedStep {
             x,
             human: s.human,
             robot: s.robot,

@@ -41,7 +41,7 @@ pub struct State {
 
 /// One sampled step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Step {
+pub struct SampledStep {
     /// The state reached.
     pub next: State,
     /// The human's action drawn from the model (`Wait` from a terminal state, where none is
@@ -353,7 +353,7 @@ impl Generative {
     /// Samples a step from (x, y) under robot action `a_r` as the first type (the only
     /// one without `[[human_types]]`): see [`Generative::sample_as`].
     #[inline]
-    pub fn sample<R: Rng + ?Sized>(&self, s: State, a_r: Action, rng: &mut R) -> Step {
+    pub fn sample<R: Rng + ?Sized>(&self, s: State, a_r: Action, rng: &mut R) -> SampledStep {
         self.sample_as(0, s, a_r, rng)
     }
 
@@ -362,10 +362,16 @@ impl Generative {
     /// next intention. From a terminal x the state stays (with intention `none`), with no
     /// event and reward 0, and nothing is drawn.
     #[inline]
-    pub fn sample_as<R: Rng + ?Sized>(&self, t: usize, s: State, a_r: Action, rng: &mut R) -> Step {
+    pub fn sample_as<R: Rng + ?Sized>(
+        &self,
+        t: usize,
+        s: State,
+        a_r: Action,
+        rng: &mut R,
+    ) -> SampledStep {
         let d = &self.domain;
         if d.is_terminal(s.x) {
-            return Step {
+            return SampledStep {
                 next: State {
                     x: s.x,
                     y: Intention::None,
@@ -412,7 +418,7 @@ impl Generative {
                 (a_h, x, events, y)
             }
         };
-        Step {
+        SampledStep {
             next: State { x, y },
             human: a_h,
             events,

@@ -104,7 +104,7 @@ mod types;
 
 pub use build::{ACTIONS, BuildError, DomainModel, ModelStats, action_names};
 pub use domain::{Domain, HiddenDist, IntentionDist, MAX_HIDDEN, MAX_LABELS};
-pub use generative::{Generative, State, StateError, Step, Successor, Successors};
+pub use generative::{Generative, SampledStep, State, StateError, Successor, Successors};
 pub use greedy::{GreedyRobot, greedy_action};
 #[cfg(target_pointer_width = "64")]
 pub use planning::{DomainPlanner, Relaxation, belief_of};

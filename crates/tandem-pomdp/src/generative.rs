@@ -38,7 +38,7 @@ pub fn sample_weighted<R: Rng + ?Sized>(rng: &mut R, weights: &[f64], total: f64
 
 /// One sampled step of a model.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Step {
+pub struct SampledTransition {
     /// The state reached.
     pub next: usize,
     /// The observation received.
@@ -49,7 +49,12 @@ pub struct Step {
 
 impl Momdp {
     /// Samples s' ~ T(s, a, ·), then z ~ O(a, s', ·); the reward is R(s, a).
-    pub fn sample_step<R: Rng + ?Sized>(&self, s: usize, a: usize, rng: &mut R) -> Step {
+    pub fn sample_step<R: Rng + ?Sized>(
+        &self,
+        s: usize,
+        a: usize,
+        rng: &mut R,
+    ) -> SampledTransition {
         let (next, probs) = self.successors(s, a);
         let next = next[sample_weighted(rng, probs, 1.0)] as usize;
         let (zs, pz) = self.observations_after(next, a);
@@ -58,7 +63,7 @@ impl Momdp {
         } else {
             zs[sample_weighted(rng, pz, 1.0)] as usize
         };
-        Step {
+        SampledTransition {
             next,
             observation,
             reward: self.reward(s, a),

@@ -50,7 +50,7 @@ pub use error::{BeliefError, ModelError, Place};
 pub use format::pomdpx::{PomdpxError, parse_pomdpx, to_pomdpx_string, write_pomdpx};
 pub use format::sarsop_policy::{read_sarsop_policy, write_sarsop_policy};
 pub use format::{ParseError, parse_pomdp, to_pomdp_string, write_pomdp};
-pub use generative::{Step, sample_weighted, uniform_index, unit_f64};
+pub use generative::{SampledTransition, sample_weighted, uniform_index, unit_f64};
 pub use joint::JointMdp;
 pub use model::{MAX_VALUE, Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows};
 pub use online::{OnlineModel, OutcomePart, Outcomes, Particle, ParticleStep, SparseBelief};
