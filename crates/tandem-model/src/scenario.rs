@@ -541,6 +541,22 @@ impl Scenario {
                     ),
                 ));
             }
+            let largest = largest_prior(types);
+            if t.prior < largest / MAX_PRIOR_FACTOR {
+                let j = types
+                    .iter()
+                    .position(|u| u.prior == largest)
+                    .expect("the largest is one of them");
+                return Err(invalid(
+                    field("prior"),
+                    format!(
+                        "{:?} is too small beside human_types[{j}].prior = {largest:?} (priors \
+                         must be within a factor of {:e} of each other, or the smaller would be \
+                         0 once normalised)",
+                        t.prior, MAX_PRIOR_FACTOR
+                    ),
+                ));
+            }
             match &t.kind {
                 TypeKind::Boltzmann(m) => check_boltzmann(&format!("human_types[{i}]"), m)?,
                 TypeKind::ClosestFirst { noise } => check_probability(&field("noise"), *noise)?,
@@ -567,6 +583,30 @@ impl Scenario {
             self.human_types.clone()
         }
     }
+}
+
+/// How many times the smallest prior the largest may be: beyond it the smaller would
+/// underflow once normalised.
+const MAX_PRIOR_FACTOR: f64 = 1e300;
+
+fn largest_prior(types: &[HumanType]) -> f64 {
+    types.iter().map(|t| t.prior).fold(0.0, f64::max)
+}
+
+/// The priors of `types` normalised to sum to 1: each divided by their sum, or, when the
+/// sum overflows (two priors of 1e308), by the largest first, so that the sum is in
+/// [1, n]. For priors that [`Scenario::validate`] accepts every result is finite and above
+/// 0 (no prior is below 1e-300 times the largest).
+pub(crate) fn normalised_priors(types: &[HumanType]) -> Vec<f64> {
+    let total: f64 = types.iter().map(|t| t.prior).sum();
+    if total.is_finite() {
+        return types.iter().map(|t| t.prior / total).collect();
+    }
+    let largest = largest_prior(types);
+    let scaled: Vec<f64> = types.iter().map(|t| t.prior / largest).collect();
+    // Each scaled prior is in (0, 1] and the largest is 1: the sum is in [1, n].
+    let total: f64 = scaled.iter().sum();
+    scaled.into_iter().map(|w| w / total).collect()
 }
 
 /// The probability of a uniformly random move that a deterministic kind (`closest-first`,

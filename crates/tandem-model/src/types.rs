@@ -76,11 +76,11 @@ impl Domain {
     /// `[human_model]`), normalising the priors.
     pub(crate) fn build_types(&mut self) {
         let specs = self.scenario().types();
-        let total: f64 = specs.iter().map(|t| t.prior).sum();
+        let priors = crate::scenario::normalised_priors(&specs);
         let primary = self.scenario().human_model.clone();
         let mut types = Vec::with_capacity(specs.len());
         let mut extra = Vec::new();
-        for spec in specs {
+        for (spec, prior) in specs.into_iter().zip(priors) {
             let form = match &spec.kind {
                 TypeKind::Boltzmann(m) => {
                     let shared = m.rationality.to_bits() == primary.rationality.to_bits()
@@ -110,7 +110,6 @@ impl Domain {
                 },
                 TypeKind::Random => Form::Random,
             };
-            let prior = spec.prior / total;
             types.push(TypeModel {
                 spec: HumanType { prior, ..spec },
                 form,

@@ -153,6 +153,14 @@ fn every_type_error_names_its_field_or_its_place() {
         ("prior of 0", type_error(|t| t[1].prior = 0.0)),
         ("negative prior", type_error(|t| t[2].prior = -0.2)),
         ("prior not a number", type_error(|t| t[0].prior = f64::NAN)),
+        ("infinite prior", type_error(|t| t[0].prior = f64::INFINITY)),
+        (
+            "a prior that normalising would make 0",
+            type_error(|t| {
+                t[0].prior = 1e308;
+                t[2].prior = 1e-10;
+            }),
+        ),
         (
             "noise above 1",
             type_error(|t| t[1].kind = TypeKind::ClosestFirst { noise: 1.5 }),
@@ -215,6 +223,38 @@ fn every_type_error_names_its_field_or_its_place() {
         .map(|(name, msg)| format!("{name}:\n    {}\n", msg.replace('\n', "\n    ")))
         .collect();
     insta::assert_snapshot!(report);
+}
+
+/// Regression (issue 24): two priors of 1e308 summed to infinity, normalised to 0, and the
+/// builder panicked on an initial distribution summing to 0. Priors at the edges of the
+/// floating-point range are normalised without overflow or underflow.
+#[test]
+fn priors_at_the_edges_of_floating_point_normalise_to_a_valid_model() {
+    let dm = two_by_two();
+    for (priors, expected) in [
+        ([1e308, 1e308], [0.5, 0.5]),
+        ([f64::MAX, f64::MAX / 3.0], [0.75, 0.25]),
+        ([5e-324, 5e-324], [0.5, 0.5]),
+        ([1e-300, 3e-300], [0.25, 0.75]),
+    ] {
+        let mut s = dm.domain().scenario().clone();
+        s.human_types = vec![
+            ty("a", priors[0], TypeKind::Random),
+            ty("b", priors[1], TypeKind::ClosestFirst { noise: 0.05 }),
+        ];
+        s.validate().unwrap();
+        let m = DomainModel::new(s).unwrap();
+        let d = m.domain();
+        for (t, e) in expected.iter().enumerate() {
+            let p = d.human_type(t).prior;
+            assert!((p - e).abs() < 1e-15, "{priors:?}: type {t} has {p}");
+        }
+        let b0: f64 = m.momdp().initial().iter().map(|e| e.1).sum();
+        assert!((b0 - 1.0).abs() < 1e-12, "{priors:?}: b0 sums to {b0}");
+        let (_, b) = Generative::new(d.clone()).initial();
+        let total: f64 = b.iter().sum();
+        assert!((total - 1.0).abs() < 1e-12, "{priors:?}: b0 sums to {total}");
+    }
 }
 
 #[test]
