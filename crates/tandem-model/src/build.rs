@@ -4,7 +4,8 @@
 use tandem_pomdp::hash::FastMap;
 use tandem_pomdp::{JointMdp, Momdp, MomdpParts, Names, SparseRows};
 
-use crate::domain::{Domain, IntentionDist, MAX_LABELS};
+use crate::domain::Domain;
+use crate::limits::{IntentionDist, MAX_LABELS};
 use crate::scenario::ScenarioError;
 use crate::space::StateSpace;
 use crate::state::{Action, Event, Events, Intention, Observed};

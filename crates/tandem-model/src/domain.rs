@@ -4,26 +4,40 @@
 //! The model builders, the simulator, the human agents and every test use these functions,
 //! so the semantics of `../shared/DESIGN.md` are written down exactly once.
 
-use crate::scenario::{Scenario, ScenarioError};
+use crate::limits::{IntentionDist, MAX_LABELS};
+use crate::scenario::{HumanType, Scenario, ScenarioError};
 use crate::state::{Action, Event, Events, Intention, Observed, Status};
 
-/// The most hidden values an x can have: every object, and `none`.
-pub const MAX_LABELS: usize = crate::scenario::MAX_OBJECTS + 1;
-
-/// A distribution over intention labels (index = label, see [`Intention::label`]).
-pub type IntentionDist = [f64; MAX_LABELS];
-
-/// The most hidden values (type, intention) an x may have in a belief of the generative
-/// model, and so in a scenario with `[[human_types]]`: T types of k + 1 labels need
-/// T · (k + 1) ≤ `MAX_HIDDEN`. Equal to [`MAX_LABELS`], so that a one-type belief is the
-/// intention distribution it always was; this is the one place to grow it.
-pub const MAX_HIDDEN: usize = MAX_LABELS;
-
-/// A distribution over the hidden values of an x: value `t · (k + 1) + label` is type t
-/// with the intention of that label (with one type, the label itself).
-pub type HiddenDist = [f64; MAX_HIDDEN];
-
 const NO_OBJECT: u8 = u8::MAX;
+
+/// The tables of a `boltzmann` type whose constants differ from `[human_model]`'s.
+#[derive(Clone, Debug)]
+pub(crate) struct BoltzmannTables {
+    pub(crate) move_probs: Vec<[f64; 5]>,
+    pub(crate) redraw_weight: Vec<f64>,
+}
+
+/// How a type is computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Form {
+    /// Boltzmann moves; `tables` indexes `Domain::extra_tables`, `None` for `[human_model]`'s.
+    Boltzmann {
+        tables: Option<usize>,
+        idle: f64,
+        switch: f64,
+    },
+    /// The closest-first rule (`switch` 0) or the fickle one.
+    Rule { switch: f64, noise: f64 },
+    /// Uniform moves.
+    Random,
+}
+
+/// A type of the domain: its scenario entry (prior normalised) and its form.
+#[derive(Clone, Debug)]
+pub(crate) struct TypeModel {
+    pub(crate) spec: HumanType,
+    pub(crate) form: Form,
+}
 
 /// A validated scenario with its precomputed tables.
 #[derive(Clone, Debug)]
@@ -48,9 +62,9 @@ pub struct Domain {
     redraw_weight: Vec<f64>,
     /// The robot's models of the human, priors normalised (one Boltzmann type, the
     /// scenario's `human_model`, when it lists no `[[human_types]]`).
-    pub(crate) types: Vec<crate::types::TypeModel>,
+    pub(crate) types: Vec<TypeModel>,
     /// The tables of the Boltzmann types whose constants differ from `human_model`'s.
-    pub(crate) extra_tables: Vec<crate::types::BoltzmannTables>,
+    pub(crate) extra_tables: Vec<BoltzmannTables>,
 }
 
 impl Domain {

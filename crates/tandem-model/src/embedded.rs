@@ -27,7 +27,8 @@
 //! (4, 0), (9, 4), (5, 9), (0, 5) (the four edges' midpoints at d = 3, taken clockwise),
 //! then (2, 0).
 
-use crate::scenario::{Cell, MAX_OBJECTS, MAX_SIDE, Scenario, ScenarioError};
+use crate::limits::{MAX_OBJECTS, MAX_SIDE};
+use crate::scenario::{Cell, Scenario, ScenarioError};
 
 /// The examples of the `grid-N-kK` family that [`Scenario::embedded_names`] lists:
 /// `grid-6-k5` can still be enumerated; the others are for the online planner.
@@ -118,6 +119,50 @@ fn check_family(name: &str, n: u64, k: u64) -> Result<(u16, usize), ScenarioErro
 }
 
 impl Scenario {
+    /// The names of the embedded scenarios: `paper`, then `grid-3` ... `grid-12`, then the
+    /// examples of the `grid-N-kK` family (`grid-6-k5`, `grid-10-k8`, `grid-20-k12`,
+    /// `grid-32-k16`); [`Scenario::embedded`] accepts every valid `grid-N-kK`, which are too
+    /// many to list.
+    pub fn embedded_names() -> Vec<String> {
+        std::iter::once("paper".to_string())
+            .chain((3..=12).map(|n| format!("grid-{n}")))
+            .chain(
+                FAMILY_EXAMPLES
+                    .iter()
+                    .map(|(n, k)| format!("grid-{n}-k{k}")),
+            )
+            .collect()
+    }
+
+    /// An embedded scenario by name. `paper` is `grid-5`, the paper's setting; `grid-N-kK`
+    /// is [`Scenario::grid_with_objects`] for N from 3 to [`MAX_SIDE`] and K from 1 to
+    /// [`MAX_OBJECTS`] (at most N² - 3), and a member that cannot be placed is refused
+    /// naming the limit.
+    pub fn embedded(name: &str) -> Result<Scenario, ScenarioError> {
+        if let Some(member) = family_member(name) {
+            return member;
+        }
+        if name == "paper" {
+            let mut s = Scenario::grid(5);
+            s.name = "paper".to_string();
+            return Ok(s);
+        }
+        if let Some(n) = name
+            .strip_prefix("grid-")
+            .and_then(|n| n.parse::<u16>().ok())
+            && (3..=12).contains(&n)
+        {
+            return Ok(Scenario::grid(n));
+        }
+        Err(ScenarioError::Unknown {
+            name: name.to_string(),
+            known: format!(
+                "{}, and every grid-N-kK with N from 3 to {MAX_SIDE} and K from 1 to {MAX_OBJECTS}",
+                Scenario::embedded_names().join(", ")
+            ),
+        })
+    }
+
     /// `grid-N-kK`: `grid-N`'s grid, box, starts and constants with `k` objects placed by
     /// the rule of the module `embedded` (see the crate docs). Refused, naming the field
     /// and the limit: a side outside 3 to [`MAX_SIDE`] (`width`), and `k` outside 1 to

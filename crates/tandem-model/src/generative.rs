@@ -25,10 +25,12 @@ use rand::Rng;
 use tandem_pomdp::{sample_weighted, uniform_index, unit_f64};
 
 use crate::build::ACTIONS;
-use crate::domain::{Boltzmann, Domain, HiddenDist, IntentionDist, MAX_HIDDEN, MAX_LABELS};
+use crate::domain::Form;
+use crate::domain::{Boltzmann, Domain};
+use crate::limits::{HiddenDist, IntentionDist, MAX_HIDDEN, MAX_LABELS, MAX_OBJECTS};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::state::{Action, Event, Events, Intention, Observed, Status};
-use crate::types::{Choice, Form};
+use crate::types::Choice;
 
 /// A full state of the domain: the observed part and the human's intention.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -946,7 +948,7 @@ impl Generative {
         if x.robot() == x.human() {
             return Err(StateError::SharedCell(x.robot()));
         }
-        for index in k..crate::scenario::MAX_OBJECTS {
+        for index in k..MAX_OBJECTS {
             if x.status(index) != Status::Floor {
                 return Err(StateError::NoSuchObject { index, objects: k });
             }

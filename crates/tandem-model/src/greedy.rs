@@ -82,7 +82,7 @@ impl GreedyRobot {
     /// type; value h has label h mod (k + 1)).
     pub fn act(&self, x: Observed, b: &[f64]) -> Action {
         let k = self.generative.objects();
-        let mut marginal = [0.0; crate::domain::MAX_LABELS];
+        let mut marginal = [0.0; crate::limits::MAX_LABELS];
         for (h, &q) in b.iter().enumerate() {
             marginal[h % (k + 1)] += q;
         }

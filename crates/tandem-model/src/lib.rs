@@ -94,6 +94,7 @@ mod domain;
 pub mod embedded;
 mod generative;
 pub mod greedy;
+mod limits;
 #[cfg(target_pointer_width = "64")]
 mod planning;
 mod scenario;
@@ -103,14 +104,15 @@ mod state;
 mod types;
 
 pub use build::{ACTIONS, BuildError, DomainModel, ModelStats, action_names};
-pub use domain::{Domain, HiddenDist, IntentionDist, MAX_HIDDEN, MAX_LABELS};
+pub use domain::Domain;
 pub use generative::{Generative, SampledStep, State, StateError, Successor, Successors};
 pub use greedy::{GreedyRobot, greedy_action};
+pub use limits::{HiddenDist, IntentionDist, MAX_HIDDEN, MAX_LABELS, MAX_OBJECTS, MAX_SIDE};
 #[cfg(target_pointer_width = "64")]
 pub use planning::{DomainPlanner, Relaxation, belief_of};
 pub use scenario::{
-    Cell, DEFAULT_FICKLE_SWITCH, DEFAULT_NOISE, HumanModelParams, HumanType, MAX_OBJECTS, MAX_SIDE,
-    Rewards, Scenario, ScenarioError, TypeKind,
+    Cell, DEFAULT_FICKLE_SWITCH, DEFAULT_NOISE, HumanModelParams, HumanType, Rewards, Scenario,
+    ScenarioError, TypeKind,
 };
 pub use size::{ScenarioStats, momdp_bytes_bound};
 pub use space::StateSpace;

@@ -42,9 +42,10 @@ use tandem_pomdp::hash::Checksum64;
 use tandem_pomdp::online::{Outcomes, Particle, ParticleStep, SparseBelief};
 use tandem_pomdp::{Belief, OnlineModel, sample_weighted};
 
-use crate::domain::{Domain, HiddenDist, MAX_HIDDEN, MAX_LABELS};
+use crate::domain::Domain;
 use crate::generative::{Generative, State, Successors};
 use crate::greedy::greedy_action;
+use crate::limits::{HiddenDist, MAX_HIDDEN, MAX_LABELS, MAX_OBJECTS};
 use crate::state::{Intention, Observed};
 
 /// The conflict-free relaxation of the mission that values beliefs (see the module docs).
@@ -120,7 +121,7 @@ impl Relaxation {
     pub fn value(&self, domain: &Domain, x: Observed, g: Intention) -> f64 {
         let k = domain.objects();
         let box_cell = domain.box_cell();
-        let mut deliveries = [0.0f64; crate::scenario::MAX_OBJECTS];
+        let mut deliveries = [0.0f64; MAX_OBJECTS];
         let mut n = 0;
         let mut remaining = x.floor_mask(k);
         // The robot: free at `tr` on `pr`.

@@ -7,6 +7,8 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+use crate::limits::{MAX_HIDDEN, MAX_OBJECTS, MAX_SIDE};
+
 /// A grid cell `[x, y]`: x is the column from the west edge, y the row from the north edge.
 /// In TOML it is exactly two integers; a third element is an error, not ignored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -182,15 +184,6 @@ pub struct Scenario {
     pub human_types: Vec<HumanType>,
 }
 
-/// The most objects a scenario may have: the observed part packs two status bits per
-/// object beside the two 16-bit cells, and 16 objects fill its 64 bits.
-pub const MAX_OBJECTS: usize = 16;
-
-/// The largest grid side: cells are numbered row-major in 16 bits, and 255 × 255 = 65,025
-/// cells keep every index below 2^16. (The domain's tables take about 1 kB per cell with 16
-/// objects, some 60 MB at the largest grid; only the online planner can use such grids.)
-pub const MAX_SIDE: u16 = 255;
-
 /// Why a scenario was refused.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -245,50 +238,6 @@ impl Scenario {
             human_model: HumanModelParams::PAPER,
             human_types: Vec::new(),
         }
-    }
-
-    /// The names of the embedded scenarios: `paper`, then `grid-3` ... `grid-12`, then the
-    /// examples of the `grid-N-kK` family (`grid-6-k5`, `grid-10-k8`, `grid-20-k12`,
-    /// `grid-32-k16`); [`Scenario::embedded`] accepts every valid `grid-N-kK`, which are too
-    /// many to list.
-    pub fn embedded_names() -> Vec<String> {
-        std::iter::once("paper".to_string())
-            .chain((3..=12).map(|n| format!("grid-{n}")))
-            .chain(
-                crate::embedded::FAMILY_EXAMPLES
-                    .iter()
-                    .map(|(n, k)| format!("grid-{n}-k{k}")),
-            )
-            .collect()
-    }
-
-    /// An embedded scenario by name. `paper` is `grid-5`, the paper's setting; `grid-N-kK`
-    /// is [`Scenario::grid_with_objects`] for N from 3 to [`MAX_SIDE`] and K from 1 to
-    /// [`MAX_OBJECTS`] (at most N² - 3), and a member that cannot be placed is refused
-    /// naming the limit.
-    pub fn embedded(name: &str) -> Result<Scenario, ScenarioError> {
-        if let Some(member) = crate::embedded::family_member(name) {
-            return member;
-        }
-        if name == "paper" {
-            let mut s = Scenario::grid(5);
-            s.name = "paper".to_string();
-            return Ok(s);
-        }
-        if let Some(n) = name
-            .strip_prefix("grid-")
-            .and_then(|n| n.parse::<u16>().ok())
-            && (3..=12).contains(&n)
-        {
-            return Ok(Scenario::grid(n));
-        }
-        Err(ScenarioError::Unknown {
-            name: name.to_string(),
-            known: format!(
-                "{}, and every grid-N-kK with N from 3 to {MAX_SIDE} and K from 1 to {MAX_OBJECTS}",
-                Scenario::embedded_names().join(", ")
-            ),
-        })
     }
 
     /// Reads and validates a scenario from TOML text.
@@ -493,7 +442,7 @@ impl Scenario {
     fn validate_types(&self) -> Result<(), ScenarioError> {
         let types = &self.human_types;
         let labels = self.objects.len() + 1;
-        if types.len() * labels > crate::domain::MAX_HIDDEN {
+        if types.len() * labels > MAX_HIDDEN {
             return Err(invalid(
                 "human_types",
                 format!(
@@ -502,7 +451,7 @@ impl Scenario {
                     types.len(),
                     self.objects.len(),
                     types.len() * labels,
-                    crate::domain::MAX_HIDDEN
+                    MAX_HIDDEN
                 ),
             ));
         }

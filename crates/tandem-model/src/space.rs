@@ -5,7 +5,8 @@ use std::collections::VecDeque;
 
 use tandem_pomdp::hash::FastMap;
 
-use crate::domain::{Domain, IntentionDist, MAX_LABELS};
+use crate::domain::Domain;
+use crate::limits::{IntentionDist, MAX_LABELS};
 use crate::state::{Action, Intention, Observed};
 
 /// The reachable states of a domain, with O(1) maps between states and indices.

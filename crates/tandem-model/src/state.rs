@@ -85,11 +85,7 @@ impl Observed {
     /// [`crate::MAX_OBJECTS`] of them are kept; objects past the list are on the floor).
     pub fn new(robot: u16, human: u16, statuses: &[Status]) -> Observed {
         let mut bits = 0u64;
-        for (i, &s) in statuses
-            .iter()
-            .take(crate::scenario::MAX_OBJECTS)
-            .enumerate()
-        {
+        for (i, &s) in statuses.iter().take(crate::limits::MAX_OBJECTS).enumerate() {
             bits |= (s as u64) << (2 * i);
         }
         Observed(robot as u64 | (human as u64) << 16 | bits << 32)
@@ -229,7 +225,7 @@ impl fmt::Debug for Observed {
             self.robot(),
             self.human()
         )?;
-        for i in 0..crate::scenario::MAX_OBJECTS {
+        for i in 0..crate::limits::MAX_OBJECTS {
             write!(f, "{}", ["f", "r", "h", "b"][self.status(i) as usize])?;
         }
         write!(f, "])")

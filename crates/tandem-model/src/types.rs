@@ -30,38 +30,10 @@
 //!   has it, the held object while holding (it decides nothing: the robot cannot take a
 //!   held object).
 
-use crate::domain::{Boltzmann, Domain, IntentionDist, MAX_LABELS};
+use crate::domain::{Boltzmann, BoltzmannTables, Domain, Form, TypeModel};
+use crate::limits::{IntentionDist, MAX_LABELS};
 use crate::scenario::{HumanType, TypeKind};
 use crate::state::{Action, Intention, Observed, Status};
-
-/// The tables of a `boltzmann` type whose constants differ from `[human_model]`'s.
-#[derive(Clone, Debug)]
-pub(crate) struct BoltzmannTables {
-    move_probs: Vec<[f64; 5]>,
-    redraw_weight: Vec<f64>,
-}
-
-/// How a type is computed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum Form {
-    /// Boltzmann moves; `tables` indexes `Domain::extra_tables`, `None` for `[human_model]`'s.
-    Boltzmann {
-        tables: Option<usize>,
-        idle: f64,
-        switch: f64,
-    },
-    /// The closest-first rule (`switch` 0) or the fickle one.
-    Rule { switch: f64, noise: f64 },
-    /// Uniform moves.
-    Random,
-}
-
-/// A type of the domain: its scenario entry (prior normalised) and its form.
-#[derive(Clone, Debug)]
-pub(crate) struct TypeModel {
-    pub(crate) spec: HumanType,
-    pub(crate) form: Form,
-}
 
 /// One choice of a rule type for a step: the label it aims at (the target, the held
 /// object, or `none`) with its probability.

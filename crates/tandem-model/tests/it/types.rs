@@ -253,7 +253,10 @@ fn priors_at_the_edges_of_floating_point_normalise_to_a_valid_model() {
         assert!((b0 - 1.0).abs() < 1e-12, "{priors:?}: b0 sums to {b0}");
         let (_, b) = Generative::new(d.clone()).initial();
         let total: f64 = b.iter().sum();
-        assert!((total - 1.0).abs() < 1e-12, "{priors:?}: b0 sums to {total}");
+        assert!(
+            (total - 1.0).abs() < 1e-12,
+            "{priors:?}: b0 sums to {total}"
+        );
     }
 }
 
