@@ -42,6 +42,7 @@ mod joint;
 mod model;
 pub mod online;
 mod policy;
+mod shown;
 
 pub use belief::{Belief, Branch};
 pub use builder::PomdpBuilder;
@@ -57,3 +58,4 @@ pub use online::{OnlineModel, OutcomePart, Outcomes, Particle, ParticleStep, Spa
 pub use policy::{
     AlphaVectorPolicy, AlphaVectors, Policy, TIE_TOLERANCE, first_best, value_at_initial,
 };
+pub use shown::{Shown, escape};

@@ -11,6 +11,7 @@
 mod lexer;
 mod parser;
 pub mod pomdpx;
+mod position;
 pub mod sarsop_policy;
 mod writer;
 mod xml;

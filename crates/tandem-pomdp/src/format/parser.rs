@@ -226,20 +226,13 @@ pub fn parse_pomdp(src: &str) -> Result<Momdp> {
 /// Parses a `.pomdp` file from raw bytes: like [`parse_pomdp`], but bytes that are not UTF-8
 /// are reported with their line and column.
 pub fn parse_pomdp_bytes(bytes: &[u8], options: &ParseOptions) -> Result<Momdp> {
-    match std::str::from_utf8(bytes) {
+    match crate::format::position::utf8(bytes) {
         Ok(src) => parse_pomdp_with(src, options),
-        Err(e) => {
-            let good = &bytes[..e.valid_up_to()];
-            let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
-            let line_start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-            let column =
-                std::str::from_utf8(&good[line_start..]).map_or(0, |s| s.chars().count()) + 1;
-            Err(ParseError::Syntax {
-                line,
-                column,
-                kind: SyntaxErrorKind::NotUtf8,
-            })
-        }
+        Err((line, column)) => Err(ParseError::Syntax {
+            line,
+            column,
+            kind: SyntaxErrorKind::NotUtf8,
+        }),
     }
 }
 

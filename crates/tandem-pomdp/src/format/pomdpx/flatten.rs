@@ -9,8 +9,9 @@
 
 use crate::model::{Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows};
 
-use super::PomdpxErrorKind as K;
-use super::parse::{Budget, Doc, Result, Section, Slot, Values, VarDecl, at, slot_decl};
+use super::doc::{Budget, Doc, Section, Slot, Values, VarDecl, slot_decl};
+use super::error::PomdpxErrorKind as K;
+use super::error::{Result, at};
 use super::table::Scratch;
 
 /// Below this distance from 1 a row is used exactly as written (see `Momdp::from_parts`).
