@@ -33,6 +33,23 @@ impl RowEntries {
         self.seq = self.seq.saturating_add(1);
     }
 
+    /// The current statement's number (every entry given since the last
+    /// [`RowEntries::next_statement`] carries it).
+    pub(crate) fn statement(&self) -> u32 {
+        self.seq
+    }
+
+    /// The number of the last statement that gave row `row` an entry or cleared it, if any;
+    /// the entries must have been sorted by [`RowEntries::sorted_rows`].
+    pub(crate) fn last_statement(&self, row: usize) -> Option<u32> {
+        let row = row as u64;
+        let lo = self.items.partition_point(|e| e.0 < row);
+        let hi = lo + self.items[lo..].partition_point(|e| e.0 == row);
+        let given = self.items[lo..hi].iter().map(|e| e.2).max();
+        let cleared = Some(self.cleared[row as usize]).filter(|&c| c > 0);
+        given.max(cleared)
+    }
+
     #[inline]
     pub(crate) fn set(&mut self, row: usize, col: u32, value: f64) {
         self.items.push((row as u64, col, self.seq, value));
@@ -46,6 +63,12 @@ impl RowEntries {
     /// The final rows: for each (row, column) the last value given after the row's last
     /// clearing, zeros dropped, columns increasing.
     pub(crate) fn into_rows(mut self) -> SparseRows {
+        self.sorted_rows()
+    }
+
+    /// [`RowEntries::into_rows`], keeping the entries (sorted) for
+    /// [`RowEntries::last_statement`].
+    pub(crate) fn sorted_rows(&mut self) -> SparseRows {
         let already_sorted = self
             .items
             .windows(2)

@@ -2,6 +2,8 @@
 
 use std::fmt;
 
+use crate::Shown;
+
 /// Where in a model a bad value sits, by the names of its states, actions and observations.
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
@@ -40,29 +42,56 @@ pub enum Place {
 
 impl fmt::Display for Place {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // Names come from files and callers: shown with their control characters escaped.
         match self {
             Place::Transition {
                 state,
                 action,
                 next: Some(next),
-            } => write!(f, "T(s={state}, a={action}, s'={next})"),
+            } => write!(
+                f,
+                "T(s={}, a={}, s'={})",
+                Shown(state),
+                Shown(action),
+                Shown(next)
+            ),
             Place::Transition {
                 state,
                 action,
                 next: None,
-            } => write!(f, "the transition row T(s={state}, a={action}, ·)"),
+            } => write!(
+                f,
+                "the transition row T(s={}, a={}, ·)",
+                Shown(state),
+                Shown(action)
+            ),
             Place::Observation {
                 next,
                 action,
                 observation: Some(z),
-            } => write!(f, "O(a={action}, s'={next}, z={z})"),
+            } => write!(
+                f,
+                "O(a={}, s'={}, z={})",
+                Shown(action),
+                Shown(next),
+                Shown(z)
+            ),
             Place::Observation {
                 next,
                 action,
                 observation: None,
-            } => write!(f, "the observation row O(a={action}, s'={next}, ·)"),
-            Place::Reward { state, action } => write!(f, "R(s={state}, a={action})"),
-            Place::Initial { state: Some(s) } => write!(f, "the initial probability of {s}"),
+            } => write!(
+                f,
+                "the observation row O(a={}, s'={}, ·)",
+                Shown(action),
+                Shown(next)
+            ),
+            Place::Reward { state, action } => {
+                write!(f, "R(s={}, a={})", Shown(state), Shown(action))
+            }
+            Place::Initial { state: Some(s) } => {
+                write!(f, "the initial probability of {}", Shown(s))
+            }
             Place::Initial { state: None } => write!(f, "the initial distribution"),
         }
     }

@@ -743,6 +743,17 @@ fn check_rows(
     Ok(())
 }
 
+/// The first row of `rows` whose sum strays from 1 by more than [`ROW_TOLERANCE`], with
+/// that sum, summed as [`Momdp::from_parts`] sums it.
+pub(crate) fn first_bad_row(rows: &SparseRows) -> Option<(usize, f64)> {
+    (0..rows.rows()).find_map(|r| {
+        let sum = rows.probs[rows.start[r]..rows.start[r + 1]]
+            .iter()
+            .fold(0.0, |acc, &p| acc + p);
+        ((sum - 1.0).abs() > ROW_TOLERANCE).then_some((r, sum))
+    })
+}
+
 fn drop_zeros(rows: &mut SparseRows) {
     let mut out = 0;
     let mut row_start = 0;

@@ -127,6 +127,11 @@ pub(crate) struct Pos {
 }
 
 impl Pos {
+    /// The byte offset of the position.
+    pub(crate) fn at(&self) -> usize {
+        self.at
+    }
+
     /// The 1-based column in characters.
     pub(crate) fn column(&self, src: &str) -> usize {
         src.get(self.line_start..self.at)

@@ -17,12 +17,14 @@
 //! The work is linear in the file size plus the size of the model it describes (a line
 //! like `T: a uniform` describes |S|² entries).
 
-use crate::Bytes;
+use crate::{Bytes, Shown};
 use crate::builder::RowEntries;
 use crate::error::ModelError;
 use crate::format::lexer::{Kw, Lexer, Pos, Tok};
 use crate::hash::FastMap;
-use crate::model::{Momdp, MomdpParts, Names};
+use crate::error::Place;
+use crate::format::position::line_col;
+use crate::model::{Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows, first_bad_row};
 
 /// Limits that keep a file from exhausting memory: a file that would need more is refused
 /// before the memory is allocated.
@@ -58,7 +60,7 @@ pub enum SyntaxErrorKind {
         found: String,
     },
     /// A name that is not declared.
-    #[error("unknown {set} `{name}`")]
+    #[error("unknown {set} `{}`", Shown(name))]
     UnknownName {
         /// states, actions or observations.
         set: &'static str,
@@ -76,7 +78,7 @@ pub enum SyntaxErrorKind {
         count: usize,
     },
     /// A name declared twice.
-    #[error("{set} name `{name}` is declared twice")]
+    #[error("{set} name `{}` is declared twice", Shown(name))]
     DuplicateName {
         /// states, actions or observations.
         set: &'static str,
@@ -146,6 +148,20 @@ pub enum SyntaxErrorKind {
         what: &'static str,
         /// The statement.
         context: &'static str,
+    },
+    /// A distribution that does not sum to 1 (a row of T or O, or the start), placed at the
+    /// statement that gave it last, or at the end of the file when none gives it.
+    #[error(
+        "{place} sums to {sum}, not 1 (tolerance 1e-5){}",
+        if *given { "" } else { ": no statement gives it" }
+    )]
+    RowSum {
+        /// Which row.
+        place: Place,
+        /// Its sum.
+        sum: f64,
+        /// Whether some statement gives the row.
+        given: bool,
     },
     /// `start include:`/`exclude:` leaving no state.
     #[error("the start distribution includes no state")]
@@ -291,8 +307,10 @@ struct Tables {
     n_a: usize,
     n_z: usize,
     start: Vec<f64>,
-    trans: RowEntries,
-    obs: RowEntries,
+    trans: Statements,
+    obs: Statements,
+    /// Where the `start` statement is, if there is one.
+    start_at: Option<usize>,
     /// Whether any `O:` statement was given.
     any_observation: bool,
     /// Reward rules by (a, s) pattern, then (s', o) pattern (`WILD` for `*`):
@@ -303,6 +321,90 @@ struct Tables {
     reward_seq: u32,
     entries: u64,
     max_entries: u64,
+}
+
+/// The two conditional tables of the format: T(s' | s, a) and O(z | a, s'), both with one
+/// row per (state, action) at `state * actions + action`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Cond {
+    Transition,
+    Observation,
+}
+
+impl Cond {
+    /// The set a row's entries range over.
+    fn column_set(self) -> Which {
+        match self {
+            Cond::Transition => Which::State,
+            Cond::Observation => Which::Observation,
+        }
+    }
+    fn columns(self, t: &Tables) -> usize {
+        match self {
+            Cond::Transition => t.n_s,
+            Cond::Observation => t.n_z,
+        }
+    }
+    fn row_word(self) -> &'static str {
+        match self {
+            Cond::Transition => "a transition row",
+            Cond::Observation => "an observation row",
+        }
+    }
+    fn matrix_word(self) -> &'static str {
+        match self {
+            Cond::Transition => "a transition matrix",
+            Cond::Observation => "an observation matrix",
+        }
+    }
+    /// Where a keyword that this table does not allow in a row (`identity` for T, `reset`
+    /// and `identity` for O) was found.
+    fn row_context(self) -> &'static str {
+        match self {
+            Cond::Transition => "a transition row (`identity` is a whole matrix: `T: a identity`)",
+            Cond::Observation => "an observation row",
+        }
+    }
+    /// Where a keyword that this table does not allow for a whole matrix (`reset` for T,
+    /// `reset` and `identity` for O) was found.
+    fn matrix_context(self) -> &'static str {
+        match self {
+            Cond::Transition => "a whole transition matrix (`reset` is a row: `T: a : s reset`)",
+            Cond::Observation => "an observation matrix",
+        }
+    }
+}
+
+/// A conditional table's entries and the byte offset of each statement that gave some, so
+/// that a row that does not sum to 1 is reported at the statement that gave it last.
+struct Statements {
+    entries: RowEntries,
+    /// Indexed by the entries' statement number.
+    at: Vec<usize>,
+}
+
+impl Statements {
+    fn new(rows: usize) -> Self {
+        Statements {
+            entries: RowEntries::new(rows),
+            at: Vec::new(),
+        }
+    }
+
+    fn next_statement(&mut self, keyword: Pos) {
+        self.entries.next_statement();
+        let seq = self.entries.statement() as usize;
+        self.at.resize(seq + 1, keyword.at());
+    }
+}
+
+impl Tables {
+    fn statements(&mut self, table: Cond) -> &mut Statements {
+        match table {
+            Cond::Transition => &mut self.trans,
+            Cond::Observation => &mut self.obs,
+        }
+    }
 }
 
 impl<'a> Parser<'a> {
@@ -374,8 +476,9 @@ impl<'a> Parser<'a> {
             n_a,
             n_z,
             start: vec![1.0 / n_s as f64; n_s],
-            trans: RowEntries::new(n_s * n_a),
-            obs: RowEntries::new(n_s * n_a),
+            trans: Statements::new(n_s * n_a),
+            obs: Statements::new(n_s * n_a),
+            start_at: None,
             any_observation: false,
             rewards: FastMap::default(),
             reward_detail: FastMap::default(),
@@ -388,8 +491,8 @@ impl<'a> Parser<'a> {
         }
         loop {
             match self.lex.next_token() {
-                (Tok::Kw(Kw::T), _) => self.transition(&mut t)?,
-                (Tok::Kw(Kw::O), _) => self.observation(&mut t)?,
+                (Tok::Kw(Kw::T), pos) => self.conditional(&mut t, Cond::Transition, pos)?,
+                (Tok::Kw(Kw::O), pos) => self.conditional(&mut t, Cond::Observation, pos)?,
                 (Tok::Kw(Kw::R), _) => self.reward(&mut t)?,
                 (Tok::Eof, _) => break,
                 (Tok::Kw(Kw::Start), pos) => {
@@ -791,7 +894,8 @@ impl<'a> Parser<'a> {
     }
 
     fn start(&mut self, t: &mut Tables) -> Result<()> {
-        self.lex.next_token(); // `start`
+        let (_, keyword) = self.lex.next_token(); // `start`
+        t.start_at = Some(keyword.at());
         let n_s = t.n_s;
         match self.lex.next_token() {
             (Tok::Colon, _) => match self.lex.peek() {
@@ -889,78 +993,90 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    fn transition(&mut self, t: &mut Tables) -> Result<()> {
+    /// A `T:` or an `O:` statement, after its keyword: the two conditional tables share
+    /// one grammar (an action, then a row, a matrix or one entry), differing in their
+    /// columns and in the keywords each allows.
+    fn conditional(&mut self, t: &mut Tables, table: Cond, keyword: Pos) -> Result<()> {
         self.expect_colon()?;
         let (n_s, n_a) = (t.n_s, t.n_a);
-        t.trans.next_statement();
+        let n_c = table.columns(t);
+        t.statements(table).next_statement(keyword);
+        if table == Cond::Observation {
+            t.any_observation = true;
+        }
         let a = self.member(Which::Action)?;
         let (tok, pos) = self.lex.peek();
         if tok == Tok::Colon {
             self.lex.next_token();
+            // The state of the row: s for T, s' for O.
             let s = self.member(Which::State)?;
             let (tok, pos) = self.lex.peek();
             let rows = a.count(n_a) * s.count(n_s);
+            let each_row = |t: &mut Tables, f: &mut dyn FnMut(&mut RowEntries, usize)| {
+                let entries = &mut t.statements(table).entries;
+                for a in a.range(n_a) {
+                    for s in s.range(n_s) {
+                        f(entries, s * n_a + a);
+                    }
+                }
+            };
             match tok {
                 Tok::Colon => {
                     self.lex.next_token();
-                    let next = self.member(Which::State)?;
+                    let c = self.member(table.column_set())?;
                     let p = self.prob()?;
-                    self.budget(t, rows.saturating_mul(next.count(n_s)) as u64, pos)?;
-                    for a in a.range(n_a) {
-                        for s in s.range(n_s) {
-                            for n in next.range(n_s) {
-                                t.trans.set(s * n_a + a, n as u32, p);
-                            }
+                    self.budget(t, rows.saturating_mul(c.count(n_c)) as u64, pos)?;
+                    each_row(t, &mut |e, row| {
+                        for c in c.range(n_c) {
+                            e.set(row, c as u32, p);
                         }
-                    }
+                    });
                 }
                 Tok::Kw(Kw::Uniform) => {
                     self.lex.next_token();
-                    self.budget(t, rows.saturating_mul(n_s) as u64, pos)?;
-                    let p = 1.0 / n_s as f64;
-                    for a in a.range(n_a) {
-                        for s in s.range(n_s) {
-                            t.trans.clear_row(s * n_a + a);
-                            for n in 0..n_s {
-                                t.trans.set(s * n_a + a, n as u32, p);
-                            }
+                    self.budget(t, rows.saturating_mul(n_c) as u64, pos)?;
+                    let p = 1.0 / n_c as f64;
+                    each_row(t, &mut |e, row| {
+                        e.clear_row(row);
+                        for c in 0..n_c {
+                            e.set(row, c as u32, p);
                         }
-                    }
+                    });
                 }
-                Tok::Kw(Kw::Reset) => {
+                Tok::Kw(Kw::Reset) if table == Cond::Transition => {
                     self.lex.next_token();
                     let support = t.start.iter().filter(|&&p| p > 0.0).count();
                     self.budget(t, rows.saturating_mul(support) as u64, pos)?;
-                    for a in a.range(n_a) {
-                        for s in s.range(n_s) {
-                            t.trans.clear_row(s * n_a + a);
-                            for (n, &p) in t.start.iter().enumerate() {
-                                if p > 0.0 {
-                                    t.trans.set(s * n_a + a, n as u32, p);
-                                }
+                    let start = std::mem::take(&mut t.start);
+                    each_row(t, &mut |e, row| {
+                        e.clear_row(row);
+                        for (n, &p) in start.iter().enumerate() {
+                            if p > 0.0 {
+                                e.set(row, n as u32, p);
                             }
                         }
-                    }
+                    });
+                    t.start = start;
                 }
-                Tok::Kw(Kw::Identity) => {
+                Tok::Kw(k @ (Kw::Reset | Kw::Identity)) => {
                     return self.err(
                         pos,
                         SyntaxErrorKind::NotAllowed {
-                            what: "identity",
-                            context: "a transition row (`identity` is a whole matrix: `T: a identity`)",
+                            what: k.text(),
+                            context: table.row_context(),
                         },
                     );
                 }
                 _ => {
-                    self.budget(t, rows.saturating_mul(n_s) as u64, pos)?;
-                    let trans = &mut t.trans;
-                    self.probs("a transition row", n_s, |k, p| {
+                    self.budget(t, rows.saturating_mul(n_c) as u64, pos)?;
+                    let entries = &mut t.statements(table).entries;
+                    self.probs(table.row_word(), n_c, |k, p| {
                         for a in a.range(n_a) {
                             for s in s.range(n_s) {
                                 if k == 0 {
-                                    trans.clear_row(s * n_a + a);
+                                    entries.clear_row(s * n_a + a);
                                 }
-                                trans.set(s * n_a + a, k as u32, p);
+                                entries.set(s * n_a + a, k as u32, p);
                             }
                         }
                     })?;
@@ -969,13 +1085,14 @@ impl<'a> Parser<'a> {
         } else {
             let actions = a.count(n_a);
             match tok {
-                Tok::Kw(Kw::Identity) => {
+                Tok::Kw(Kw::Identity) if table == Cond::Transition => {
                     self.lex.next_token();
                     self.budget(t, actions.saturating_mul(n_s) as u64, pos)?;
+                    let e = &mut t.statements(table).entries;
                     for a in a.range(n_a) {
                         for s in 0..n_s {
-                            t.trans.clear_row(s * n_a + a);
-                            t.trans.set(s * n_a + a, s as u32, 1.0);
+                            e.clear_row(s * n_a + a);
+                            e.set(s * n_a + a, s as u32, 1.0);
                         }
                     }
                 }
@@ -983,85 +1100,16 @@ impl<'a> Parser<'a> {
                     self.lex.next_token();
                     self.budget(
                         t,
-                        actions.saturating_mul(n_s).saturating_mul(n_s) as u64,
+                        actions.saturating_mul(n_s).saturating_mul(n_c) as u64,
                         pos,
                     )?;
-                    let p = 1.0 / n_s as f64;
+                    let p = 1.0 / n_c as f64;
+                    let e = &mut t.statements(table).entries;
                     for a in a.range(n_a) {
                         for s in 0..n_s {
-                            t.trans.clear_row(s * n_a + a);
-                            for n in 0..n_s {
-                                t.trans.set(s * n_a + a, n as u32, p);
-                            }
-                        }
-                    }
-                }
-                Tok::Kw(Kw::Reset) => {
-                    return self.err(
-                        pos,
-                        SyntaxErrorKind::NotAllowed {
-                            what: "reset",
-                            context: "a whole transition matrix (`reset` is a row: `T: a : s reset`)",
-                        },
-                    );
-                }
-                _ => {
-                    self.budget(
-                        t,
-                        actions.saturating_mul(n_s).saturating_mul(n_s) as u64,
-                        pos,
-                    )?;
-                    let trans = &mut t.trans;
-                    self.probs("a transition matrix", n_s.saturating_mul(n_s), |k, p| {
-                        let (s, n) = (k / n_s, k % n_s);
-                        for a in a.range(n_a) {
-                            if n == 0 {
-                                trans.clear_row(s * n_a + a);
-                            }
-                            trans.set(s * n_a + a, n as u32, p);
-                        }
-                    })?;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn observation(&mut self, t: &mut Tables) -> Result<()> {
-        self.expect_colon()?;
-        let (n_s, n_a, n_z) = (t.n_s, t.n_a, t.n_z);
-        t.obs.next_statement();
-        t.any_observation = true;
-        let a = self.member(Which::Action)?;
-        let (tok, pos) = self.lex.peek();
-        if tok == Tok::Colon {
-            self.lex.next_token();
-            let next = self.member(Which::State)?;
-            let (tok, pos) = self.lex.peek();
-            let rows = a.count(n_a) * next.count(n_s);
-            match tok {
-                Tok::Colon => {
-                    self.lex.next_token();
-                    let z = self.member(Which::Observation)?;
-                    let p = self.prob()?;
-                    self.budget(t, rows.saturating_mul(z.count(n_z)) as u64, pos)?;
-                    for a in a.range(n_a) {
-                        for n in next.range(n_s) {
-                            for z in z.range(n_z) {
-                                t.obs.set(n * n_a + a, z as u32, p);
-                            }
-                        }
-                    }
-                }
-                Tok::Kw(Kw::Uniform) => {
-                    self.lex.next_token();
-                    self.budget(t, rows.saturating_mul(n_z) as u64, pos)?;
-                    let p = 1.0 / n_z as f64;
-                    for a in a.range(n_a) {
-                        for n in next.range(n_s) {
-                            t.obs.clear_row(n * n_a + a);
-                            for z in 0..n_z {
-                                t.obs.set(n * n_a + a, z as u32, p);
+                            e.clear_row(s * n_a + a);
+                            for c in 0..n_c {
+                                e.set(s * n_a + a, c as u32, p);
                             }
                         }
                     }
@@ -1071,68 +1119,24 @@ impl<'a> Parser<'a> {
                         pos,
                         SyntaxErrorKind::NotAllowed {
                             what: k.text(),
-                            context: "an observation row",
-                        },
-                    );
-                }
-                _ => {
-                    self.budget(t, rows.saturating_mul(n_z) as u64, pos)?;
-                    let obs = &mut t.obs;
-                    self.probs("an observation row", n_z, |k, p| {
-                        for a in a.range(n_a) {
-                            for n in next.range(n_s) {
-                                if k == 0 {
-                                    obs.clear_row(n * n_a + a);
-                                }
-                                obs.set(n * n_a + a, k as u32, p);
-                            }
-                        }
-                    })?;
-                }
-            }
-        } else {
-            let actions = a.count(n_a);
-            match tok {
-                Tok::Kw(Kw::Uniform) => {
-                    self.lex.next_token();
-                    self.budget(
-                        t,
-                        actions.saturating_mul(n_s).saturating_mul(n_z) as u64,
-                        pos,
-                    )?;
-                    let p = 1.0 / n_z as f64;
-                    for a in a.range(n_a) {
-                        for n in 0..n_s {
-                            t.obs.clear_row(n * n_a + a);
-                            for z in 0..n_z {
-                                t.obs.set(n * n_a + a, z as u32, p);
-                            }
-                        }
-                    }
-                }
-                Tok::Kw(k @ (Kw::Reset | Kw::Identity)) => {
-                    return self.err(
-                        pos,
-                        SyntaxErrorKind::NotAllowed {
-                            what: k.text(),
-                            context: "an observation matrix",
+                            context: table.matrix_context(),
                         },
                     );
                 }
                 _ => {
                     self.budget(
                         t,
-                        actions.saturating_mul(n_s).saturating_mul(n_z) as u64,
+                        actions.saturating_mul(n_s).saturating_mul(n_c) as u64,
                         pos,
                     )?;
-                    let obs = &mut t.obs;
-                    self.probs("an observation matrix", n_s.saturating_mul(n_z), |k, p| {
-                        let (n, z) = (k / n_z, k % n_z);
+                    let entries = &mut t.statements(table).entries;
+                    self.probs(table.matrix_word(), n_s.saturating_mul(n_c), |k, p| {
+                        let (s, c) = (k / n_c, k % n_c);
                         for a in a.range(n_a) {
-                            if z == 0 {
-                                obs.clear_row(n * n_a + a);
+                            if c == 0 {
+                                entries.clear_row(s * n_a + a);
                             }
-                            obs.set(n * n_a + a, z as u32, p);
+                            entries.set(s * n_a + a, c as u32, p);
                         }
                     })?;
                 }
@@ -1213,6 +1217,46 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
+    fn err_at<T>(&self, at: usize, kind: SyntaxErrorKind) -> Result<T> {
+        let (line, column) = line_col(self.src, at);
+        Err(ParseError::Syntax { line, column, kind })
+    }
+
+    /// Refuses the first row of a conditional table that does not sum to 1, at the
+    /// statement that gave it last (or at the end of the file when none gives it), before
+    /// the model checks it without knowing where it was written.
+    fn check_sums(
+        &self,
+        st: &Statements,
+        rows: &SparseRows,
+        table: Cond,
+        n_a: usize,
+    ) -> Result<()> {
+        let Some((row, sum)) = first_bad_row(rows) else {
+            return Ok(());
+        };
+        let states = &self.states.as_ref().expect("checked").names;
+        let actions = &self.actions.as_ref().expect("checked").names;
+        let (state, action) = (states.name(row / n_a), actions.name(row % n_a));
+        let place = match table {
+            Cond::Transition => Place::Transition {
+                state,
+                action,
+                next: None,
+            },
+            Cond::Observation => Place::Observation {
+                next: state,
+                action,
+                observation: None,
+            },
+        };
+        let (at, given) = match st.entries.last_statement(row) {
+            Some(seq) => (st.at[seq as usize], true),
+            None => (self.src.len(), false),
+        };
+        self.err_at(at, SyntaxErrorKind::RowSum { place, sum, given })
+    }
+
     fn finish(self, t: Tables) -> Result<Momdp> {
         let Tables {
             n_s,
@@ -1221,11 +1265,38 @@ impl<'a> Parser<'a> {
             start,
             trans,
             obs,
+            start_at,
             any_observation,
             rewards,
             reward_detail,
             ..
         } = t;
+        let mut trans = trans;
+        let transitions = trans.entries.sorted_rows();
+        self.check_sums(&trans, &transitions, Cond::Transition, n_a)?;
+        // With a single observation and no `O:` line, the observation is certain: the rows
+        // can only be [1], so they need not be spelled out.
+        let observation_rows = if n_z == 1 && !any_observation {
+            crate::model::SparseRows::new()
+        } else {
+            let mut obs = obs;
+            let rows = obs.entries.sorted_rows();
+            self.check_sums(&obs, &rows, Cond::Observation, n_a)?;
+            rows
+        };
+        if let Some(at) = start_at {
+            let sum = start.iter().fold(0.0, |acc, &p| acc + p);
+            if (sum - 1.0).abs() > ROW_TOLERANCE {
+                return self.err_at(
+                    at,
+                    SyntaxErrorKind::RowSum {
+                        place: Place::Initial { state: None },
+                        sum,
+                        given: true,
+                    },
+                );
+            }
+        }
         let initial: Vec<(u32, f64)> = start
             .iter()
             .enumerate()
@@ -1239,14 +1310,8 @@ impl<'a> Parser<'a> {
             observations: self.observations.expect("checked").names,
             observed: Names::Count(1),
             observed_start: vec![0, n_s],
-            transitions: trans.into_rows(),
-            // With a single observation and no `O:` line, the observation is certain: the
-            // rows can only be [1], so they need not be spelled out.
-            observation_rows: if n_z == 1 && !any_observation {
-                crate::model::SparseRows::new()
-            } else {
-                obs.into_rows()
-            },
+            transitions,
+            observation_rows,
             rewards: vec![0.0; n_s * n_a],
             initial,
         })?;

@@ -260,6 +260,18 @@ fn every_class_of_syntax_error_names_its_line_and_column() {
             format!("{PREAMBLE}T: * identity\nO: a0 uniform\n"),
         ),
         (
+            "a matrix row that does not sum to 1 (at its statement)",
+            format!("{PREAMBLE}T: a1 identity\nT: a0\n1 0\n0.3 0.3\nO: * uniform\n"),
+        ),
+        (
+            "a start that does not sum to 1",
+            format!("{PREAMBLE}start: 0.5 0.4\n{good_tail}"),
+        ),
+        (
+            "a row that does not sum to 1 after a byte-order mark",
+            format!("\u{feff}{PREAMBLE}T: * identity\nT: a1 : s1 : s1 0.5\nO: * uniform\n"),
+        ),
+        (
             "huge declared size",
             "discount: 0.9 states: 4000000000 actions: 2 observations: 2\nT: * identity\n"
                 .to_string(),
