@@ -9,6 +9,7 @@
 //! in `cargo test`'s output; under CI (`CI` set) a missing directory is a failure, so that
 //! the checks against published values can never pass silently there.
 
+pub mod sarsop;
 #[cfg(feature = "solvers")]
 pub mod solving;
 
@@ -223,39 +224,72 @@ pub fn bellman_error(model: &Momdp, v: &[f64]) -> f64 {
 /// Under CI (the `CI` variable set) when the directory is absent: there the benchmark checks
 /// must run.
 pub fn shared_pomdp_dir() -> Option<PathBuf> {
-    let dir = match std::env::var_os("TANDEM_SHARED_POMDP") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/pomdp"),
-    };
-    if dir.is_dir() {
-        return Some(dir);
-    }
-    assert!(
-        std::env::var_os("CI").is_none(),
-        "CI is set but the shared benchmark problems are not at {} (set TANDEM_SHARED_POMDP \
-         to their directory)",
-        dir.display()
-    );
-    // Once per test binary, and past the harness's capture of `eprintln!` (which it shows
-    // only for failing tests): a direct write to stderr appears in `cargo test`'s output
-    // beside the summary, so a skip is never silent.
-    static ANNOUNCED: std::sync::Once = std::sync::Once::new();
-    ANNOUNCED.call_once(|| {
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIPPED: the tests that need the shared benchmark problems skip them: they are \
-             not at {} (set TANDEM_SHARED_POMDP to their directory; under CI this fails)",
-            dir.display()
-        );
-    });
-    None
+    shared_dir(
+        "TANDEM_SHARED_POMDP",
+        "pomdp",
+        "the shared benchmark problems",
+    )
 }
 
 /// The path of one shared benchmark file, or `None` (with a note on stderr that the calling
 /// test skips) when the shared directory is absent; see [`shared_pomdp_dir`].
 pub fn shared_pomdp(file: &str) -> Option<PathBuf> {
     shared_pomdp_dir().map(|dir| dir.join(file))
+}
+
+/// The directory of the files SARSOP itself wrote (`../shared/sarsop/`, or
+/// `TANDEM_SHARED_SARSOP`; its README says what SARSOP reported for each), with the same
+/// rule as [`shared_pomdp_dir`]: `None` and a `SKIPPED` line when absent, a panic under CI.
+pub fn shared_sarsop_dir() -> Option<PathBuf> {
+    shared_dir(
+        "TANDEM_SHARED_SARSOP",
+        "sarsop",
+        "the files written by SARSOP",
+    )
+}
+
+/// The path of one file written by SARSOP, or `None` when the directory is absent; see
+/// [`shared_sarsop_dir`].
+pub fn shared_sarsop(file: &str) -> Option<PathBuf> {
+    shared_sarsop_dir().map(|dir| dir.join(file))
+}
+
+/// `../shared/{name}` beside the clone (or `$var`), if it is a directory.
+///
+/// # Panics
+///
+/// Under CI (the `CI` variable set) when the directory is absent.
+fn shared_dir(var: &str, name: &str, what: &str) -> Option<PathBuf> {
+    let dir = match std::env::var_os(var) {
+        Some(d) => PathBuf::from(d),
+        None => PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../../shared")
+            .join(name),
+    };
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "CI is set but {what} are not at {} (set {var} to their directory)",
+        dir.display()
+    );
+    // Once per test binary and directory, and past the harness's capture of `eprintln!`
+    // (which it shows only for failing tests): a direct write to stderr appears in `cargo
+    // test`'s output beside the summary, so a skip is never silent.
+    static ANNOUNCED: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    let mut announced = ANNOUNCED.lock().unwrap_or_else(|e| e.into_inner());
+    if !announced.iter().any(|v| v == var) {
+        announced.push(var.to_string());
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED: the tests that need {what} skip them: they are not at {} (set {var} to \
+             their directory; under CI this fails)",
+            dir.display()
+        );
+    }
+    None
 }
 
 /// The shared benchmark files with their reference values (from `../shared/pomdp/README.md`).

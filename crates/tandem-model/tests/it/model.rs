@@ -1,8 +1,10 @@
 //! The explicit models of tiny scenarios, counted and written out by hand; the MOMDP
-//! against a direct construction from the step function; the MMDP; the `.pomdp` export.
+//! against a direct construction from the step function; the MMDP; the `.pomdp` export;
+//! the `.pomdpx` export against SARSOP's loader rules and read back.
 
-use tandem_model::{Action, Cell, DomainModel, Intention, Scenario, Status};
-use tandem_pomdp::{Momdp, parse_pomdp};
+use tandem_model::{Action, Cell, DomainModel, HumanType, Intention, Scenario, Status, TypeKind};
+use tandem_pomdp::format::pomdpx::SarsopLoad;
+use tandem_pomdp::{Momdp, parse_pomdp, parse_pomdpx, to_pomdpx_string};
 
 /// `paper`'s constants on another layout.
 pub(crate) fn layout(
@@ -280,6 +282,112 @@ fn the_exported_pomdp_parses_back_to_the_same_model() {
     let mut text = Vec::new();
     corridor().export_pomdp(&mut text).unwrap();
     insta::assert_snapshot!(String::from_utf8(text).unwrap());
+}
+
+/// Asserts that `back` (read from the `.pomdpx` export of `m`) has every state of `m` under
+/// its name with the same rows: the same successors and rewards, and each T the product
+/// T_X · T_Y of the file, which equals the original exactly where a float T_Y makes it so
+/// and otherwise within an ulp (the writer's documented guarantee).
+fn assert_reads_back(m: &Momdp, back: &Momdp) {
+    let index = |model: &Momdp, name: &str| model.states().find(name).unwrap();
+    let to_back: Vec<usize> = (0..m.num_states())
+        .map(|s| index(back, &m.states().name(s)))
+        .collect();
+    assert_eq!(back.num_observed(), m.num_observed());
+    for s in 0..m.num_states() {
+        let b = to_back[s];
+        assert_eq!(back.observed_of(b), m.observed_of(s));
+        for a in 0..m.num_actions() {
+            let (next, probs) = m.successors(s, a);
+            let mut expected: Vec<(u32, f64)> = next
+                .iter()
+                .zip(probs)
+                .map(|(&n, &p)| (to_back[n as usize] as u32, p))
+                .collect();
+            expected.sort_by_key(|e| e.0);
+            let (bn, bp) = back.successors(b, a);
+            assert_eq!(bn.len(), expected.len(), "T({}, {a})", m.states().name(s));
+            for ((&n, &p), &(en, ep)) in bn.iter().zip(bp).zip(&expected) {
+                assert_eq!(n, en, "T({}, {a})", m.states().name(s));
+                assert!(
+                    (p - ep).abs() <= 2.0 * f64::EPSILON * ep,
+                    "T({}, {a}): {p} for {ep}",
+                    m.states().name(s)
+                );
+            }
+            assert_eq!(back.reward(b, a), m.reward(s, a));
+        }
+    }
+    let mut init: Vec<(u32, f64)> = m
+        .initial()
+        .iter()
+        .map(|&(s, p)| (to_back[s as usize] as u32, p))
+        .collect();
+    init.sort_by_key(|e| e.0);
+    assert_eq!(back.initial().len(), init.len());
+    for (&(s, p), &(es, ep)) in back.initial().iter().zip(&init) {
+        assert_eq!(s, es);
+        assert!(
+            (p - ep).abs() <= 2.0 * f64::EPSILON * ep,
+            "b0: {p} for {ep}"
+        );
+    }
+}
+
+#[test]
+fn the_pomdpx_export_keeps_sarsops_loader_rules_and_reads_back_to_the_same_model() {
+    let two_by_two = || layout(2, 2, &[], [0, 0], &[[1, 1]], [1, 0], [0, 1]);
+    let mut typed = two_by_two().domain().scenario().clone();
+    typed.human_types = vec![
+        HumanType {
+            name: "rational".into(),
+            prior: 0.6,
+            kind: TypeKind::Boltzmann(tandem_model::HumanModelParams::PAPER),
+        },
+        HumanType {
+            name: "cf".into(),
+            prior: 0.4,
+            kind: TypeKind::ClosestFirst { noise: 0.05 },
+        },
+    ];
+    for dm in [
+        corridor(),
+        two_by_two(),
+        walled(),
+        DomainModel::new(typed).unwrap(),
+    ] {
+        let m = dm.named_momdp();
+        let text = to_pomdpx_string(&m).unwrap();
+        let sarsop = tandem_testkit::sarsop::sarsop_load(&text)
+            .unwrap_or_else(|e| panic!("SARSOP refuses: {e}"));
+        let back = parse_pomdpx(&text).unwrap();
+        assert_eq!(sarsop.sizes[0], back.num_states());
+        for (s, &p) in sarsop.initial.iter().enumerate() {
+            let q = back
+                .initial()
+                .iter()
+                .find(|e| e.0 as usize == s)
+                .map_or(0.0, |e| e.1);
+            assert!((p - q).abs() < 1e-12, "b0({s}): SARSOP {p}, tandem {q}");
+        }
+        assert_reads_back(&m, &back);
+        // One start: the hidden variable's initial belief has no parent.
+        assert!(text.contains("<Var>hidden_0</Var><Parent>null</Parent>"));
+    }
+}
+
+/// SARSOP's loader is quadratic in |X| for a mixed model (it enumerates every (a, x, x', y)):
+/// `paper` is beyond it whatever the tables, which is what a front end warns of.
+#[test]
+fn sarsops_loader_cannot_take_paper_as_a_mixed_model() {
+    let small = SarsopLoad::of(&corridor().named_momdp());
+    assert!(small.rows_fit());
+    assert_eq!(small.combinations, 5 * 4 * 4 * 2);
+    let paper = DomainModel::new(Scenario::embedded("paper").unwrap()).unwrap();
+    let load = SarsopLoad::of(&paper.named_momdp());
+    assert_eq!(load.combinations, 5 * 23_580u128 * 23_580 * 4);
+    assert_eq!(load.matrices, 2 * 5 * 23_580u128 * 23_580);
+    assert!(!load.rows_fit(), "{load:?}");
 }
 
 #[test]

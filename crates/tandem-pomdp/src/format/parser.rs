@@ -17,14 +17,14 @@
 //! The work is linear in the file size plus the size of the model it describes (a line
 //! like `T: a uniform` describes |S|² entries).
 
-use crate::{Bytes, Shown};
 use crate::builder::RowEntries;
 use crate::error::ModelError;
-use crate::format::lexer::{Kw, Lexer, Pos, Tok};
-use crate::hash::FastMap;
 use crate::error::Place;
+use crate::format::lexer::{Kw, Lexer, Pos, Tok};
 use crate::format::position::line_col;
+use crate::hash::FastMap;
 use crate::model::{Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows, first_bad_row};
+use crate::{Bytes, Shown};
 
 /// Limits that keep a file from exhausting memory: a file that would need more is refused
 /// before the memory is allocated.

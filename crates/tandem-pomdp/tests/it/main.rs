@@ -4,4 +4,5 @@ mod belief;
 mod format;
 mod pomdpx;
 mod properties;
+mod sarsop_loader;
 mod sarsop_policy;

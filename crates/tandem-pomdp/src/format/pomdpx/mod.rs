@@ -44,23 +44,34 @@
 //!
 //! # What is written
 //!
-//! [`write_pomdpx`] writes any [`Momdp`]. A plain POMDP is one hidden state variable
-//! `state` (with parents `action state_0`); a mixed-observability model is a fully observed
-//! variable `observed` with |X| values and a hidden variable `hidden` with
-//! `max_x hidden_len(x)` values, whose transition is written as
-//! `T_X(x, y, a, x') · T_Y(x, y, a, x', y')`. Where an x has fewer hidden values than that,
-//! the states (x, i ≥ hidden_len(x)) are *padding*: absorbing, with reward 0, the first
-//! observation, and initial probability 0, so that they are never reached and the written
-//! model behaves exactly as the original. Reading a written file gives back the model bit
-//! for bit when it is a plain POMDP; a mixed one reads back with its padding states, and
-//! with each T equal to the original's product `T_X · T_Y`, which the writer makes exact by
-//! choosing T_Y within a few ulps wherever such a float exists.
+//! [`write_pomdpx`] writes any [`Momdp`], in tables that SARSOP's `pomdpsol` loads (its
+//! loader's rules are in `docs/formats.md`; the tests check every export against an
+//! emulation of that loader, `tandem_testkit::sarsop`). A plain POMDP is one hidden state
+//! variable `state` (with parents `action state_0`); a mixed-observability model is a fully
+//! observed variable `observed` with |X| values and a hidden variable `hidden` whose values
+//! are the hidden values' names when every state is named `{x}-{value}` in one order (the
+//! domain's intentions `o0 … none`), else `max_x hidden_len(x)` anonymous ones (see
+//! `layout.rs`). Its transition is written as `T_X(x' | x, y, a) · T_Y(y' | …, x')`, T_Y with
+//! the fewest parents that keep every row's numbers (`mixed.rs`); its initial belief as
+//! P(x) · P(y | x), each cell once, P(y) without a parent when x0 is certain. The (x, v) no
+//! state occupies are *padding*: reward 0, the first observation, initial probability 0,
+//! and never reached (no row leads to one), so that the written model behaves exactly as
+//! the original. Reading a written file gives back the model bit for bit when it is a plain
+//! POMDP; a mixed one reads back with its padding states, and with each T equal to the
+//! original's product `T_X · T_Y`, which the writer makes exact by choosing T_Y within a few
+//! ulps wherever such a float exists. [`SarsopLoad`] gives the sizes SARSOP's loader
+//! allocates for a model's file: for a mixed model it enumerates every (a, x, x', y), so
+//! `paper` (|X| = 23,580) is beyond it whatever the tables.
 
 mod doc;
+mod emit;
 mod entry;
 mod error;
 mod flatten;
+mod layout;
+mod mixed;
 mod read;
+mod sarsop;
 mod table;
 mod variables;
 mod write;
@@ -68,6 +79,7 @@ mod write;
 pub use write::{PomdpxWriteError, to_pomdpx_string, write_pomdpx};
 
 pub use error::{PomdpxError, PomdpxErrorKind};
+pub use sarsop::SarsopLoad;
 
 use crate::format::ParseOptions;
 use crate::format::xml::XmlErrorKind;
