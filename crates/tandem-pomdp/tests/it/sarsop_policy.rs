@@ -275,3 +275,218 @@ fn vectors_over_the_memory_limit_are_refused() {
         "{e}"
     );
 }
+
+/// SARSOP's own files (`../shared/sarsop/`, written by `pomdpsol`; its README gives what
+/// SARSOP reported): the model, the policy and its text.
+fn shared(model: &str, policy: &str) -> Option<(Momdp, AlphaVectors)> {
+    let (Some(model_path), Some(policy_path)) = (
+        if model.ends_with(".pomdpx") {
+            tandem_testkit::shared_sarsop(model)
+        } else {
+            tandem_testkit::shared_pomdp(model)
+        },
+        tandem_testkit::shared_sarsop(policy),
+    ) else {
+        return None;
+    };
+    let text = std::fs::read_to_string(model_path).unwrap();
+    let m = if model.ends_with(".pomdpx") {
+        tandem_pomdp::parse_pomdpx(&text).unwrap()
+    } else {
+        parse_pomdp(&text).unwrap()
+    };
+    let bytes = std::fs::read(policy_path).unwrap();
+    let v = tandem_pomdp::format::sarsop_policy::read_sarsop_policy_bytes(
+        &bytes,
+        &m,
+        &ParseOptions::default(),
+    )
+    .unwrap_or_else(|e| panic!("{policy}: {e}"));
+    Some((m, v))
+}
+
+/// The exact discounted return of acting on Tiger by `v` (tiger's belief after d net hears
+/// on the left is `tiger_left(d)`), by dynamic programming over the beliefs Tiger reaches
+/// (400 steps: the tail beyond is below 1e-5).
+fn tiger_return(m: &Momdp, v: &AlphaVectors) -> f64 {
+    tandem_testkit::tiger_value_of(400, &|d| {
+        let left = tandem_testkit::tiger_left(d);
+        let b = tandem_pomdp::Belief::new(m, 0, vec![left, 1.0 - left]).unwrap();
+        let mut row = [0.0; 3];
+        row[v.action(&b).unwrap()] = 1.0;
+        row
+    })
+}
+
+#[test]
+fn sarsops_tiger_policy_is_worth_what_sarsop_reported_and_acts_optimally() {
+    let Some((m, v)) = shared("tiger.95.POMDP", "tiger.95-sarsop.policy") else {
+        return;
+    };
+    assert_eq!(v.count(0), 5);
+    // SARSOP reported bounds at b0 of [19.3713, 19.3714]; its vectors are written to six
+    // significant digits.
+    let b0 = m.initial_belief().unwrap();
+    let value = v.value(&b0).unwrap();
+    assert!((19.3713 - 1e-6..=19.3714).contains(&value), "{value}");
+    // Independently: the optimum by dynamic programming, and the return of acting on these
+    // vectors, which a lower bound's greedy policy reaches at least.
+    let optimum = tandem_testkit::tiger_optimum(400);
+    let ret = tiger_return(&m, &v);
+    assert!((optimum - value).abs() < 1e-3, "{optimum} vs {value}");
+    assert!(ret >= value - 1e-3 && ret <= optimum + 1e-9, "{ret}");
+}
+
+/// SARSOP's `examples/POMDPX/Tiger.policy`, in the older plane format, read against the
+/// `Tiger.pomdpx` beside it: five planes, worth Tiger's optimum.
+#[test]
+fn sarsops_plane_format_tiger_policy_reads_and_acts_optimally() {
+    let Some((m, v)) = shared("Tiger.pomdpx", "Tiger.policy") else {
+        return;
+    };
+    assert_eq!(v.count(0), 5);
+    assert_eq!(v.vector(0, 1), (2, &[28.4025, -81.5975][..]));
+    let b0 = m.initial_belief().unwrap();
+    assert_eq!(v.value(&b0), Some(19.3711));
+    assert_eq!(v.action(&b0), Some(0));
+    let optimum = tandem_testkit::tiger_optimum(400);
+    let ret = tiger_return(&m, &v);
+    assert!((optimum - 19.3711).abs() < 1e-3, "{optimum}");
+    assert!(ret >= 19.3711 - 1e-3 && ret <= optimum + 1e-9, "{ret}");
+    // The same vectors as SARSOP's XML policy for the same problem, to its rounding.
+    let Some((m95, xml)) = shared("tiger.95.POMDP", "tiger.95-sarsop.policy") else {
+        return;
+    };
+    let b = m95.initial_belief().unwrap();
+    assert!((xml.value(&b).unwrap() - 19.3711).abs() < 3e-4);
+}
+
+#[test]
+fn sarsops_hallway_policy_is_worth_its_reported_lower_bound() {
+    let Some((m, v)) = shared("Hallway.pomdp", "Hallway-sarsop-10s.policy") else {
+        return;
+    };
+    assert_eq!(v.count(0), 139);
+    // SARSOP reported [0.970911, 1.21949] after 10 s; its lower bound is these vectors'
+    // value at b0 (six significant digits per entry), below FIB's 1.2894.
+    let b0 = m.initial_belief().unwrap();
+    let value = v.value(&b0).unwrap();
+    assert!((value - 0.970911).abs() < 1e-5, "{value}");
+    assert!(value <= 1.21949 && value <= 1.2894);
+}
+
+/// A Tiger policy in SARSOP's older plane format, as `examples/POMDPX/Tiger.policy` writes
+/// one (comments, then the record).
+const PLANES_TIGER: &str = r#"# A POMDP policy as lower bound planes.
+# (comments run to the end of the line)
+
+{
+  policyType => "MaxPlanesLowerBoundWithObservedState",
+  numPlanes => 2,
+  planes => [
+    {
+      action => 2,
+      observed state val => 0,
+      numEntries => 2,
+      entries => [
+        0, 28.4025,
+        1, -81.5975
+      ]
+    },
+    {
+      action => 0,
+      observed state val => 0,
+      numEntries => 2,
+      entries => [
+        0, 19.3711,
+        1, 19.3711
+      ]
+    }
+  ]
+}
+"#;
+
+#[test]
+fn a_plane_format_policy_reads_to_its_planes() {
+    let m = tiger();
+    let v = read_sarsop_policy(PLANES_TIGER, &m).unwrap();
+    assert_eq!(v.count(0), 2);
+    assert_eq!(v.vector(0, 0), (2, &[28.4025, -81.5975][..]));
+    assert_eq!(v.vector(0, 1), (0, &[19.3711, 19.3711][..]));
+    assert!(tandem_pomdp::format::sarsop_policy::is_sarsop_policy(
+        PLANES_TIGER.as_bytes()
+    ));
+    assert!(!tandem_pomdp::format::sarsop_policy::is_sarsop_policy(
+        b"TNDM\x00\x01"
+    ));
+}
+
+/// A plane that leaves an entry out applies only to beliefs without that state; it is read
+/// with the entry at min R / (1 - γ) (Tiger: -100 / 0.05 = -2000), a value no plan falls
+/// below, so that it still wins where it applies and bounds its plan everywhere.
+#[test]
+fn a_partial_plane_is_read_with_the_lowest_value_for_its_missing_entries() {
+    let m = tiger();
+    let partial = PLANES_TIGER.replace(
+        "numEntries => 2,\n      entries => [\n        0, 28.4025,\n        1, -81.5975\n      ]",
+        "numEntries => 1,\n      entries => [\n        0, 28.4025\n      ]",
+    );
+    assert_ne!(partial, PLANES_TIGER);
+    let v = read_sarsop_policy(&partial, &m).unwrap();
+    assert_eq!(v.vector(0, 0), (2, &[28.4025, -100.0 / (1.0 - 0.95)][..]));
+    // Where it applies (the tiger certainly on the left) it is the plane.
+    let left = tandem_pomdp::Belief::new(&m, 0, vec![1.0, 0.0]).unwrap();
+    assert_eq!((v.value(&left), v.action(&left)), (Some(28.4025), Some(2)));
+    // Undiscounted, no value bounds every plan: refused by name.
+    let concert = parse_pomdp(&TIGER.replace("discount: 0.95", "discount: 1.0")).unwrap();
+    let e = read_sarsop_policy(&partial, &concert).unwrap_err();
+    assert!(e.to_string().contains("leaves out entries"), "{e}");
+}
+
+#[test]
+fn every_class_of_bad_plane_format_input_names_its_line_and_column() {
+    let with = |from: &str, to: &str| {
+        assert!(PLANES_TIGER.contains(from), "{from}");
+        PLANES_TIGER.replacen(from, to, 1)
+    };
+    let cases: Vec<(&str, String)> = vec![
+        ("neither format", "policy: tiger\n".to_string()),
+        (
+            "another policy type",
+            with("MaxPlanesLowerBoundWithObservedState", "MaxPlanesLowerBound"),
+        ),
+        (
+            "no policy type",
+            with("  policyType => \"MaxPlanesLowerBoundWithObservedState\",\n", ""),
+        ),
+        ("unknown key", with("numPlanes", "numPlans")),
+        ("key given twice", with("numPlanes => 2,", "numPlanes => 2, numPlanes => 2,")),
+        ("numPlanes disagrees", with("numPlanes => 2", "numPlanes => 3")),
+        ("numEntries disagrees", with("numEntries => 2", "numEntries => 3")),
+        ("action out of range", with("action => 2", "action => 3")),
+        (
+            "observed value out of range",
+            with("observed state val => 0", "observed state val => 1"),
+        ),
+        ("entry out of range", with("1, -81.5975", "2, -81.5975")),
+        ("entry given twice", with("1, -81.5975", "0, -81.5975")),
+        ("not a number", with("28.4025", "28.4x")),
+        ("not finite", with("28.4025", "1e999")),
+        ("a plane without an action", with("action => 2,\n", "")),
+        ("unclosed", PLANES_TIGER.replace("  ]\n}\n", "")),
+        ("content after the record", format!("{PLANES_TIGER}}}\n")),
+        (
+            "a policy type with control characters",
+            with("MaxPlanesLowerBoundWithObservedState", "Max\u{1b}[2J\u{0}"),
+        ),
+    ];
+    let m = tiger();
+    let report: String = cases
+        .iter()
+        .map(|(name, src)| {
+            let e = read_sarsop_policy(src, &m).unwrap_err().to_string();
+            format!("{name}:\n    {e}\n")
+        })
+        .collect();
+    insta::assert_snapshot!(report);
+}

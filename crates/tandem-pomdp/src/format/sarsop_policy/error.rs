@@ -52,8 +52,10 @@ pub enum SarsopPolicyErrorKind {
         count: usize,
     },
     /// An observed value past the model's.
-    #[error("obsValue {value} is out of range: the model has {count} observed values")]
+    #[error("{key} {value} is out of range: the model has {count} observed values")]
     ObservedOutOfRange {
+        /// The attribute or key that gave it (`obsValue`, `observed state val`).
+        key: &'static str,
         /// The index given.
         value: u64,
         /// The model's number of observed parts.

@@ -563,6 +563,7 @@ impl<'a> Reader<'a, '_> {
             return self.err(
                 xpos,
                 K::ObservedOutOfRange {
+                    key: "observed state val",
                     value: x,
                     count: n_x,
                 },

@@ -149,6 +149,7 @@ impl<'a> Reader<'a, '_> {
                     return self.err(
                         v.pos,
                         K::ObservedOutOfRange {
+                            key: "obsValue",
                             value: x,
                             count: n_x,
                         },
