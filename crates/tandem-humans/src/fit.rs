@@ -116,7 +116,10 @@ impl fmt::Display for FitKind {
 
 /// A kind name that is not one.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("unknown kind `{0}`; the kinds are boltzmann, closest-first, random and fickle")]
+#[error(
+    "unknown kind `{}`; the kinds are boltzmann, closest-first, random and fickle",
+    tandem_pomdp::Shown(.0)
+)]
 pub struct UnknownKind(pub String);
 
 impl FromStr for FitKind {

@@ -17,7 +17,7 @@ use std::str::FromStr;
 
 use rand::Rng;
 use tandem_model::{Action, Domain, Intention, Observed, Status, TypeKind};
-use tandem_pomdp::{sample_weighted, uniform_index, unit_f64};
+use tandem_pomdp::{Shown, sample_weighted, uniform_index, unit_f64};
 
 /// A simulated human.
 pub trait Human: Send {
@@ -131,7 +131,8 @@ impl fmt::Display for HumanKind {
 
 /// An unknown human name.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("unknown human `{name}`{}; the humans are random, closest-first, model and fickle (or fickle:P)",
+#[error("unknown human `{}`{}; the humans are random, closest-first, model and fickle (or fickle:P)",
+    Shown(name),
     suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
 pub struct UnknownHuman {
     /// The name given.
@@ -149,7 +150,9 @@ pub enum HumanNameError {
     Unknown(#[from] UnknownHuman),
     /// `fickle:P` with a P that is not a probability.
     #[error(
-        "`{given}`: the switch probability P of fickle:P must be a number in [0, 1], not `{p}`"
+        "`{}`: the switch probability P of fickle:P must be a number in [0, 1], not `{}`",
+        Shown(given),
+        Shown(p)
     )]
     SwitchProbability {
         /// The whole name given.

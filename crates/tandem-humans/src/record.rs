@@ -25,6 +25,8 @@
 use serde::{Deserialize, Serialize};
 use tandem_model::{Action, Cell, Domain, HumanModelParams, Intention, Observed, Status};
 
+use tandem_pomdp::Shown;
+
 use crate::HumanKind;
 
 /// An observed part as recorded.
@@ -187,7 +189,7 @@ impl Episode {
 #[non_exhaustive]
 pub enum RecordError {
     /// The line is not an episode record.
-    #[error("line {line}, column {column}: {message}")]
+    #[error("line {line}, column {column}: {}", Shown(message))]
     Json {
         /// The line, from 1.
         line: usize,
@@ -197,7 +199,11 @@ pub enum RecordError {
         message: String,
     },
     /// The episode is of another scenario.
-    #[error("line {line}: the episode is of scenario `{found}`, not `{expected}`")]
+    #[error(
+        "line {line}: the episode is of scenario `{}`, not `{}`",
+        Shown(found),
+        Shown(expected)
+    )]
     OtherScenario {
         /// The line.
         line: usize,
@@ -207,7 +213,7 @@ pub enum RecordError {
         expected: String,
     },
     /// A step does not belong to the scenario.
-    #[error("line {line}, step {step}: {problem}")]
+    #[error("line {line}, step {step}: {}", Shown(problem))]
     Step {
         /// The line.
         line: usize,
@@ -216,14 +222,41 @@ pub enum RecordError {
         /// What is wrong.
         problem: String,
     },
+    /// Bytes that are not UTF-8 text (a Latin-1 file, say), at the first of them.
+    #[error("line {line}, column {column}: the file is not UTF-8 text")]
+    NotUtf8 {
+        /// The line, from 1.
+        line: usize,
+        /// The column, from 1, in characters.
+        column: usize,
+    },
     /// There is nothing to read.
     #[error("no episodes: every line is empty")]
     Empty,
 }
 
+/// Reads and checks the episodes of a traces file's bytes: like [`parse_episodes`], with
+/// bytes that are not UTF-8 reported at their line and column (a UTF-8 byte-order mark at
+/// the start is skipped, as editors on Windows write one).
+pub fn parse_episodes_bytes(bytes: &[u8], domain: &Domain) -> Result<Vec<Episode>, RecordError> {
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
+    match std::str::from_utf8(bytes) {
+        Ok(text) => parse_episodes(text, domain),
+        Err(e) => {
+            let good = &bytes[..e.valid_up_to()];
+            let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+            let start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+            let column = std::str::from_utf8(&good[start..]).map_or(0, |t| t.chars().count()) + 1;
+            Err(RecordError::NotUtf8 { line, column })
+        }
+    }
+}
+
 /// Reads and checks the episodes of a traces text (JSON lines; empty lines are skipped)
-/// against the scenario of `domain`.
+/// against the scenario of `domain`. A byte-order mark at the start is skipped; columns
+/// count characters, as the user sees them.
 pub fn parse_episodes(text: &str, domain: &Domain) -> Result<Vec<Episode>, RecordError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
@@ -231,7 +264,10 @@ pub fn parse_episodes(text: &str, domain: &Domain) -> Result<Vec<Episode>, Recor
         }
         let record: EpisodeRecord = serde_json::from_str(line).map_err(|e| RecordError::Json {
             line: i + 1,
-            column: e.column(),
+            // serde_json counts bytes; a column counts characters.
+            column: line
+                .get(..e.column().saturating_sub(1))
+                .map_or(e.column(), |before| before.chars().count() + 1),
             // serde_json's message ends with its own place, on its line 1.
             message: e
                 .to_string()

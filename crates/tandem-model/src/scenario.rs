@@ -7,6 +7,8 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+use tandem_pomdp::{Shown, ShownLines};
+
 use crate::limits::{MAX_HIDDEN, MAX_OBJECTS, MAX_SIDE};
 
 /// A grid cell `[x, y]`: x is the column from the west edge, y the row from the north edge.
@@ -190,10 +192,10 @@ pub struct Scenario {
 pub enum ScenarioError {
     /// The TOML does not parse or does not fit the schema (the message names the line and
     /// column).
-    #[error("{0}")]
+    #[error("{}", ShownLines(.0))]
     Toml(String),
     /// A field has a bad value.
-    #[error("{field}: {problem}")]
+    #[error("{}: {}", Shown(field), ShownLines(problem))]
     Invalid {
         /// The field, e.g. `objects[2]` or `human_model.switch`.
         field: String,
@@ -201,7 +203,7 @@ pub enum ScenarioError {
         problem: String,
     },
     /// No embedded scenario has this name.
-    #[error("unknown scenario `{name}` (embedded: {known})")]
+    #[error("unknown scenario `{}` (embedded: {known})", Shown(name))]
     Unknown {
         /// The name asked for.
         name: String,

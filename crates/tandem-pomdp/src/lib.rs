@@ -58,4 +58,4 @@ pub use online::{OnlineModel, OutcomePart, Outcomes, Particle, ParticleStep, Spa
 pub use policy::{
     AlphaVectorPolicy, AlphaVectors, Policy, TIE_TOLERANCE, first_best, value_at_initial,
 };
-pub use shown::{Shown, escape};
+pub use shown::{Shown, ShownLines, escape};

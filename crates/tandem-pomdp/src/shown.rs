@@ -10,8 +10,13 @@
 //! scripts and symbols included, is shown as it is; a backslash is doubled only when the text
 //! needs escaping, so that an ordinary name is shown exactly as written.
 //!
+//! [`ShownLines`] is the same rule for a multi-line message that quotes a file (another
+//! parser's, with its caret under the source line): it keeps the line breaks `\n` and
+//! escapes everything else the same way.
+//!
 //! ```
-//! use tandem_pomdp::{Shown, escape};
+//! use tandem_pomdp::{Shown, ShownLines, escape};
+//! assert_eq!(ShownLines("line\n\u{1b}x").to_string(), "line\n\\u{1b}x");
 //! assert_eq!(format!("`{}`", Shown("left")), "`left`");
 //! assert_eq!(format!("`{}`", Shown("a\u{1b}[2Jb\0")), "`a\\u{1b}[2Jb\\0`");
 //! assert_eq!(escape("tiger-left"), "tiger-left");
@@ -23,6 +28,23 @@ use std::fmt::{self, Write};
 /// A user's text, displayed with its control characters escaped (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shown<'a>(pub &'a str);
+
+/// A multi-line message quoting user text, displayed like [`Shown`] but keeping its line
+/// breaks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShownLines<'a>(pub &'a str);
+
+impl fmt::Display for ShownLines<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, line) in self.0.split('\n').enumerate() {
+            if i > 0 {
+                f.write_char('\n')?;
+            }
+            Shown(line).fmt(f)?;
+        }
+        Ok(())
+    }
+}
 
 /// Whether `c` is shown escaped.
 fn needs_escape(c: char) -> bool {

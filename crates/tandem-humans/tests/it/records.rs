@@ -2,7 +2,7 @@
 //! to the scenario is refused naming its line and step.
 
 use tandem_humans::HumanKind;
-use tandem_humans::record::{EpisodeRecord, RecordError, parse_episodes};
+use tandem_humans::record::{EpisodeRecord, RecordError, parse_episodes, parse_episodes_bytes};
 use tandem_model::{Domain, Scenario};
 
 use crate::fitting::recorded;
@@ -118,4 +118,49 @@ fn records_that_do_not_belong_are_refused_with_their_line_and_step() {
         .collect();
     insta::assert_snapshot!(report);
     assert_eq!(parse_episodes("\n\n", &paper()), Err(RecordError::Empty));
+}
+
+/// Regression (issue 24): a traces file with a byte-order mark read as invalid JSON at
+/// line 1; a Latin-1 file got no place; columns counted bytes; control characters from the
+/// file reached the message raw.
+#[test]
+fn a_bom_latin_1_wide_characters_and_control_characters_get_their_place() {
+    let good = lines().join("\n");
+    // A BOM is skipped.
+    let bom = format!("\u{feff}{good}");
+    assert_eq!(
+        parse_episodes_bytes(bom.as_bytes(), &paper()).unwrap(),
+        parse_episodes(&good, &paper()).unwrap()
+    );
+    assert_eq!(
+        parse_episodes(&bom, &paper()).unwrap(),
+        parse_episodes(&good, &paper()).unwrap()
+    );
+    // Latin-1: `é` as the single byte 0xE9 on the second line, after 14 characters.
+    let mut latin = good.clone().into_bytes();
+    let second = latin.iter().position(|&b| b == b'\n').unwrap() + 1;
+    latin[second + 14] = 0xe9;
+    assert_eq!(
+        parse_episodes_bytes(&latin, &paper()),
+        Err(RecordError::NotUtf8 {
+            line: 2,
+            column: 15
+        })
+    );
+    // A column counts characters: the bad token after a scenario name with two `é`.
+    let wide = good.replacen("\"scenario\":\"paper\"", "\"scenario\":\"éé\",x", 1);
+    let e = parse_episodes(&wide, &paper()).unwrap_err();
+    let RecordError::Json { line, column, .. } = e else {
+        panic!("{e}");
+    };
+    assert_eq!((line, column), (1, 18));
+    // ESC and NUL from the file are shown escaped.
+    let hostile = good.replacen(
+        "\"scenario\":\"paper\"",
+        "\"scenario\":\"p\\u001b[2J\\u0000\"",
+        1,
+    );
+    let e = parse_episodes(&hostile, &paper()).unwrap_err().to_string();
+    assert!(e.contains("`p\\u{1b}[2J\\0`"), "{e}");
+    assert!(!e.contains('\u{1b}') && !e.contains('\0'), "{e:?}");
 }

@@ -193,6 +193,10 @@ fn every_type_error_names_its_field_or_its_place() {
             type_error(|t| t[2].name = "rational".into()),
         ),
         (
+            "a name with control characters (shown escaped)",
+            type_error(|t| t[1].name = "cf\u{1b}[2J\0".into()),
+        ),
+        (
             "too many hidden values",
             type_error(|t| {
                 t.push(ty("b", 1.0, TypeKind::Random));

@@ -453,16 +453,31 @@ fn every_class_of_bad_plane_format_input_names_its_line_and_column() {
         ("neither format", "policy: tiger\n".to_string()),
         (
             "another policy type",
-            with("MaxPlanesLowerBoundWithObservedState", "MaxPlanesLowerBound"),
+            with(
+                "MaxPlanesLowerBoundWithObservedState",
+                "MaxPlanesLowerBound",
+            ),
         ),
         (
             "no policy type",
-            with("  policyType => \"MaxPlanesLowerBoundWithObservedState\",\n", ""),
+            with(
+                "  policyType => \"MaxPlanesLowerBoundWithObservedState\",\n",
+                "",
+            ),
         ),
         ("unknown key", with("numPlanes", "numPlans")),
-        ("key given twice", with("numPlanes => 2,", "numPlanes => 2, numPlanes => 2,")),
-        ("numPlanes disagrees", with("numPlanes => 2", "numPlanes => 3")),
-        ("numEntries disagrees", with("numEntries => 2", "numEntries => 3")),
+        (
+            "key given twice",
+            with("numPlanes => 2,", "numPlanes => 2, numPlanes => 2,"),
+        ),
+        (
+            "numPlanes disagrees",
+            with("numPlanes => 2", "numPlanes => 3"),
+        ),
+        (
+            "numEntries disagrees",
+            with("numEntries => 2", "numEntries => 3"),
+        ),
         ("action out of range", with("action => 2", "action => 3")),
         (
             "observed value out of range",

@@ -280,11 +280,7 @@ fn for_each_hidden_row(
 /// The rows of T_Y under `parents`, in the order first met, when one row per key gives
 /// every (x, y, a, x') of that key its T exactly wherever it is exact with all four parents
 /// (and otherwise the very number it gets with all four); `None` otherwise.
-fn hidden_rows(
-    model: &Momdp,
-    layout: &Layout,
-    parents: HiddenParents,
-) -> Option<HiddenRows> {
+fn hidden_rows(model: &Momdp, layout: &Layout, parents: HiddenParents) -> Option<HiddenRows> {
     let mut index: HashMap<(u32, u32, u32, u32), usize> = HashMap::new();
     let mut rows: HiddenRows = Vec::new();
     let complete = for_each_hidden_row(model, layout, |x, y, a, nx, cells| {
@@ -313,10 +309,7 @@ fn hidden_rows(
 }
 
 /// T_Y's parents and rows: the fewest parents that give every row exactly.
-fn hidden_table(
-    model: &Momdp,
-    layout: &Layout,
-) -> (HiddenParents, HiddenRows) {
+fn hidden_table(model: &Momdp, layout: &Layout) -> (HiddenParents, HiddenRows) {
     HiddenParents::ORDER
         .iter()
         .find_map(|&p| hidden_rows(model, layout, p).map(|rows| (p, rows)))
