@@ -372,7 +372,10 @@ fn sarsops_hallway_policy_is_worth_its_reported_lower_bound() {
     let b0 = m.initial_belief().unwrap();
     let value = v.value(&b0).unwrap();
     assert!((value - 0.970911).abs() < 1e-5, "{value}");
-    assert!(value <= 1.21949 && value <= 1.2894);
+    assert!(
+        value <= 1.21949,
+        "{value} above SARSOP's upper bound (and FIB's 1.2894 above it)"
+    );
 }
 
 /// A Tiger policy in SARSOP's older plane format, as `examples/POMDPX/Tiger.policy` writes
