@@ -7,7 +7,14 @@ use std::sync::{Arc, LazyLock};
 
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
-use tandem_model::{DomainModel, Scenario};
+use tandem_humans::fit::log_likelihoods;
+use tandem_humans::record::parse_episodes_bytes;
+use tandem_model::{Domain, DomainModel, HumanModelParams, Scenario, TypeKind};
+use tandem_pomdp::format::pomdpx::{
+    PomdpxWriteError, SarsopLoad, parse_pomdpx, parse_pomdpx_bytes, to_pomdpx_string,
+};
+use tandem_pomdp::format::sarsop_policy::to_sarsop_policy_string;
+use tandem_pomdp::format::sarsop_policy::{read_sarsop_policy, read_sarsop_policy_bytes};
 use tandem_pomdp::format::{ParseOptions, parse_pomdp_bytes, to_pomdp_string};
 use tandem_pomdp::{Belief, Momdp, Policy, parse_pomdp};
 use tandem_solvers::policy_file::{FORMAT_VERSION, MAGIC, checksum, decode};
@@ -97,5 +104,122 @@ pub fn policy_decoder(data: &[u8]) {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let a = policy.action(&b, &mut rng);
         assert!(a < TIGER.num_actions());
+    }
+}
+
+/// The `.pomdpx` reader: no input may panic, hang or exhaust memory; every accepted model
+/// is written again (unless its names cannot be values, like `*`), and the written file
+/// reads back: a plain POMDP bit for bit, a mixed one with every state under its name and
+/// its rows within the writer's two ulps.
+pub fn pomdpx_parser(data: &[u8]) {
+    let options = ParseOptions {
+        max_bytes: 32 << 20,
+    };
+    let Ok(model) = parse_pomdpx_bytes(data, &options) else {
+        return;
+    };
+    let _ = SarsopLoad::of(&model);
+    let text = match to_pomdpx_string(&model) {
+        Ok(text) => text,
+        Err(PomdpxWriteError::BadName { .. } | PomdpxWriteError::DuplicateName { .. }) => return,
+        Err(e) => panic!("writing a parsed model failed: {e}"),
+    };
+    let again = parse_pomdpx(&text).expect("a written model parses");
+    if model.is_flat() {
+        assert!(again == model, "parse(write(m)) != m");
+        return;
+    }
+    assert_eq!(again.num_observed(), model.num_observed());
+    assert_eq!(again.num_actions(), model.num_actions());
+    assert_eq!(again.num_observations(), model.num_observations());
+    let map: Vec<usize> = match model.states().as_list() {
+        Some(_) => (0..model.num_states())
+            .map(|s| {
+                again
+                    .states()
+                    .find(&model.states().name(s))
+                    .expect("a state by name")
+            })
+            .collect(),
+        None => return,
+    };
+    for s in 0..model.num_states() {
+        for a in 0..model.num_actions() {
+            let (next, probs) = model.successors(s, a);
+            let (bn, bp) = again.successors(map[s], a);
+            assert_eq!(next.len(), bn.len());
+            let mut expected: Vec<(u32, f64)> = next
+                .iter()
+                .zip(probs)
+                .map(|(&n, &p)| (map[n as usize] as u32, p))
+                .collect();
+            expected.sort_by_key(|e| e.0);
+            for ((&n, &p), &(en, ep)) in bn.iter().zip(bp).zip(&expected) {
+                assert_eq!(n, en);
+                assert!((p - ep).abs() <= 2.0 * f64::EPSILON * ep.max(f64::MIN_POSITIVE));
+            }
+            assert_eq!(again.reward(map[s], a), model.reward(s, a));
+        }
+    }
+}
+
+/// A mixed model to read policies against: the domain's 1×3 corridor (four observed parts,
+/// two of them with two hidden values).
+pub static CORRIDOR: LazyLock<Momdp> = LazyLock::new(|| {
+    let mut s = Scenario::embedded("paper").expect("paper");
+    s.width = 3;
+    s.height = 1;
+    s.box_cell = tandem_model::Cell::new(1, 0);
+    s.objects = vec![tandem_model::Cell::new(0, 0)];
+    s.robot_start = tandem_model::Cell::new(2, 0);
+    s.human_start = tandem_model::Cell::new(1, 0);
+    DomainModel::new(s)
+        .expect("the corridor builds")
+        .named_momdp()
+});
+
+/// SARSOP's `.policy` readers (the XML and the plane format), against Tiger and a mixed
+/// model: no input may panic or allocate without bound; every accepted policy acts at every
+/// belief it covers, and written again it reads back to the same vectors.
+pub fn policy_reader(data: &[u8]) {
+    let options = ParseOptions {
+        max_bytes: 32 << 20,
+    };
+    for model in [&**TIGER, &*CORRIDOR] {
+        let Ok(vectors) = read_sarsop_policy_bytes(data, model, &options) else {
+            continue;
+        };
+        for x in 0..model.num_observed() {
+            let n = model.hidden_len(x);
+            let b = Belief::new(model, x, vec![1.0 / n as f64; n]).expect("a belief");
+            let a = vectors.action(&b).expect("a policy acts everywhere");
+            assert!(a < model.num_actions());
+            assert!(vectors.value(&b).expect("a value").is_finite());
+        }
+        let text = to_sarsop_policy_string(&vectors, model, "fuzz").expect("vectors fit");
+        let back = read_sarsop_policy(&text, model).expect("a written policy reads");
+        assert!(back == vectors, "read(write(v)) != v");
+    }
+}
+
+static PAPER: LazyLock<Domain> =
+    LazyLock::new(|| Domain::new(Scenario::embedded("paper").expect("paper")).expect("paper"));
+
+/// The traces reader (`tandem fit`'s input): no input may panic it; every accepted episode
+/// has steps, and the fitter's likelihood of it under each kind is a number no greater
+/// than 0 (`-inf` only where the kind gives a recorded move probability 0).
+pub fn traces_reader(data: &[u8]) {
+    let Ok(episodes) = parse_episodes_bytes(data, &PAPER) else {
+        return;
+    };
+    assert!(episodes.iter().all(|e| !e.steps.is_empty()));
+    for kind in [
+        TypeKind::Random,
+        TypeKind::ClosestFirst { noise: 0.05 },
+        TypeKind::Boltzmann(HumanModelParams::PAPER),
+    ] {
+        for ll in log_likelihoods(&PAPER, &episodes, &kind) {
+            assert!(!ll.is_nan() && ll <= 1e-9, "{ll}");
+        }
     }
 }

@@ -363,7 +363,14 @@ fn lint() -> ExitCode {
 }
 
 /// The fuzz targets of `fuzz/`.
-const FUZZ_TARGETS: [&str; 3] = ["pomdp_parser", "scenario_loader", "policy_decoder"];
+const FUZZ_TARGETS: [&str; 6] = [
+    "pomdp_parser",
+    "scenario_loader",
+    "policy_decoder",
+    "pomdpx_parser",
+    "policy_reader",
+    "traces_reader",
+];
 
 /// `fuzz [--seconds N] [TARGET ...]`: every target when none is named.
 fn fuzz_command(args: &[&str]) -> ExitCode {

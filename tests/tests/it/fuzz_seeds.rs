@@ -62,6 +62,24 @@ fn every_policy_decoder_seed_and_corpus_file_replays_cleanly() {
     assert!(n >= 4, "{n}");
 }
 
+#[test]
+fn every_pomdpx_parser_seed_and_corpus_file_replays_cleanly() {
+    let n = replay("pomdpx_parser", targets::pomdpx_parser);
+    assert!(n >= 3, "{n}");
+}
+
+#[test]
+fn every_policy_reader_seed_and_corpus_file_replays_cleanly() {
+    let n = replay("policy_reader", targets::policy_reader);
+    assert!(n >= 3, "{n}");
+}
+
+#[test]
+fn every_traces_reader_seed_and_corpus_file_replays_cleanly() {
+    let n = replay("traces_reader", targets::traces_reader);
+    assert!(n >= 2, "{n}");
+}
+
 /// The seeds are real inputs that reach deep code, not bytes refused at the first check: a
 /// seed that stopped parsing would make the fuzzers start from nothing.
 #[test]
@@ -75,5 +93,30 @@ fn the_seeds_are_accepted_inputs() {
         let text = std::fs::read_to_string(&path).unwrap();
         let parsed = tandem_model::Scenario::from_toml(&text);
         assert!(parsed.is_ok(), "{}: {parsed:?}", path.display());
+    }
+    for path in inputs("seeds", "pomdpx_parser") {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let parsed = tandem_pomdp::parse_pomdpx(&text);
+        assert!(parsed.is_ok(), "{}: {parsed:?}", path.display());
+    }
+    for path in inputs("seeds", "policy_reader") {
+        let data = std::fs::read(&path).unwrap();
+        let tiger = tandem_testkit::tiger();
+        let read = [&tiger, &*targets::CORRIDOR].iter().any(|m| {
+            tandem_pomdp::format::sarsop_policy::read_sarsop_policy_bytes(
+                &data,
+                m,
+                &Default::default(),
+            )
+            .is_ok()
+        });
+        assert!(read, "{} reads against neither model", path.display());
+    }
+    let paper =
+        tandem_model::Domain::new(tandem_model::Scenario::embedded("paper").unwrap()).unwrap();
+    for path in inputs("seeds", "traces_reader") {
+        let data = std::fs::read(&path).unwrap();
+        let read = tandem_humans::record::parse_episodes_bytes(&data, &paper);
+        assert!(read.is_ok(), "{}: {read:?}", path.display());
     }
 }
