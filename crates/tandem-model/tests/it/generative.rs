@@ -522,6 +522,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: 96,
         rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        failure_persistence: None,
         ..ProptestConfig::default()
     })]
 

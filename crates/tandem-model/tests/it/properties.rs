@@ -53,6 +53,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: 256,
         rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        failure_persistence: None,
         ..ProptestConfig::default()
     })]
 
@@ -257,6 +258,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: 512,
         rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        failure_persistence: None,
         ..ProptestConfig::default()
     })]
 

@@ -671,7 +671,13 @@ fn a_typed_episode_on_paper_tracks_the_momdps_belief_and_learns_the_type() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    // A fixed seed and no persisted failures: the same cases on every run and machine.
+    #![proptest_config(ProptestConfig {
+        cases: 24,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     /// On random small scenarios with random types, the builder equals the oracle and the
     /// generative model the MOMDP.
@@ -682,11 +688,9 @@ proptest! {
         switch in 0.0f64..0.5,
         second in 0usize..3,
     ) {
-        let Some(s) = s else { return Ok(()) };
-        if s.objects.len() > 3 {
-            return Ok(());
-        }
-        let mut s = s;
+        prop_assume!(s.is_some(), "an invalid scenario");
+        let mut s = s.expect("assumed");
+        prop_assume!(s.objects.len() <= 3, "more than three objects");
         let kind = [
             TypeKind::ClosestFirst { noise },
             TypeKind::Random,

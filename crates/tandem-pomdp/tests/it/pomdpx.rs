@@ -538,7 +538,13 @@ fn flat_model() -> impl Strategy<Value = Momdp> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    // A fixed seed and no persisted failures: the same cases on every run and machine.
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn any_flat_model_reads_back_bit_for_bit(m in flat_model()) {

@@ -101,6 +101,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: 256,
         rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        failure_persistence: None,
         ..ProptestConfig::default()
     })]
     #[test]
@@ -211,6 +212,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: 512,
         rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        failure_persistence: None,
         ..ProptestConfig::default()
     })]
 

@@ -88,6 +88,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: 64,
         rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        failure_persistence: None,
         ..ProptestConfig::default()
     })]
 
@@ -173,6 +174,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: 24,
         rng_seed: proptest::test_runner::RngSeed::Fixed(2010),
+        failure_persistence: None,
         ..ProptestConfig::default()
     })]
 
