@@ -232,6 +232,21 @@ pub enum ParseError {
     Model(#[from] ModelError),
 }
 
+impl ParseError {
+    /// Whether the file was refused for the size of the model it declares (beyond the
+    /// memory limit, or more members than an index can number) rather than for being
+    /// invalid: a front end then says "too large for the limit", not "not a valid file".
+    pub fn is_too_large(&self) -> bool {
+        matches!(
+            self,
+            ParseError::Syntax {
+                kind: SyntaxErrorKind::TooLarge { .. } | SyntaxErrorKind::TooMany { .. },
+                ..
+            }
+        )
+    }
+}
+
 type Result<T> = std::result::Result<T, ParseError>;
 
 /// Parses a `.pomdp` file held in memory, with the default limits.

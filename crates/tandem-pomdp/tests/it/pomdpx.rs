@@ -854,12 +854,30 @@ fn a_model_over_the_memory_limit_is_refused_before_allocating() {
         <StateVar vnamePrev="b0" vnameCurr="b1"><NumValues>10000</NumValues></StateVar>
         <ActionVar vname="act"><NumValues>100</NumValues></ActionVar>
         </Variable></pomdpx>"#;
-    let e = parse_pomdpx_with(src, &ParseOptions { max_bytes: 1 << 30 })
-        .unwrap_err()
-        .to_string();
+    let e = parse_pomdpx_with(src, &ParseOptions { max_bytes: 1 << 30 }).unwrap_err();
+    // A kind of its own, so that a front end says "too large", not "not a valid file".
+    assert!(e.is_too_large(), "{e:?}");
+    let e = e.to_string();
     assert!(
         e.starts_with("line 1, column 33: the model would need about"),
         "{e}"
+    );
+    // An invalid file is not too large, and a huge count is.
+    assert!(!parse_pomdpx("<pomdpx>").unwrap_err().is_too_large());
+    let huge = src.replace(
+        "<NumValues>100</NumValues>",
+        "<NumValues>4000000000</NumValues>",
+    );
+    let e = parse_pomdpx_with(&huge, &ParseOptions { max_bytes: 1 << 30 }).unwrap_err();
+    assert!(e.is_too_large(), "{e:?}");
+    // The .pomdp parser and SARSOP's policies say the same.
+    let pomdp = "discount: 0.9 states: 100000 actions: 100000 observations: 1";
+    let e = tandem_pomdp::parse_pomdp(pomdp).unwrap_err();
+    assert!(e.is_too_large(), "{e:?}");
+    assert!(
+        !tandem_pomdp::parse_pomdp("discount: 2")
+            .unwrap_err()
+            .is_too_large()
     );
     // An `identity` over a huge parent is counted against the limit as it is read.
     let src = r#"<pomdpx><Discount>0.9</Discount><Variable>
