@@ -369,3 +369,8 @@ impl Human for ModelHuman {
         self.intention = sample_intention(domain, &dist, rng);
     }
 }
+
+/// The crate README's examples, compiled and run as doctests so that a stale one fails.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

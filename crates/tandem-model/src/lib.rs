@@ -117,3 +117,8 @@ pub use scenario::{
 pub use size::{ScenarioStats, momdp_bytes_bound};
 pub use space::StateSpace;
 pub use state::{Action, Event, Events, Intention, Observed, Status};
+
+/// The crate README's examples, compiled and run as doctests so that a stale one fails.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

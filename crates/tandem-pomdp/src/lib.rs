@@ -59,3 +59,8 @@ pub use policy::{
     AlphaVectorPolicy, AlphaVectors, Policy, TIE_TOLERANCE, first_best, value_at_initial,
 };
 pub use shown::{Shown, ShownLines, escape};
+
+/// The crate README's examples, compiled and run as doctests so that a stale one fails.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
