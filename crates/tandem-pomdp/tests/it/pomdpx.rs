@@ -160,7 +160,7 @@ fn names(v: &[&str]) -> Names {
 }
 
 /// The treasure model built entry by entry: states (x, y) numbered x * 2 + y.
-fn treasure_by_hand() -> Momdp {
+pub(crate) fn treasure_by_hand() -> Momdp {
     let mut b = PomdpBuilder::new(
         names(&["left-a", "left-b", "right-a", "right-b"]),
         names(&["move", "stay", "dig"]),
@@ -403,7 +403,7 @@ fn the_writer_writes_a_mixed_model_as_an_observed_and_a_hidden_variable() {
 
 /// A mixed model whose observed parts have 1, 3 and 2 hidden values, with stochastic x'
 /// (so that the writer splits T into T_X · T_Y) and numbers whose quotients are not exact.
-fn ragged() -> Momdp {
+pub(crate) fn ragged() -> Momdp {
     let lens = [1usize, 3, 2];
     let starts = vec![0, 1, 4, 6];
     let mut b = PomdpBuilder::new(Names::Count(6), Names::Count(2), Names::Count(3), 0.7)

@@ -4,7 +4,9 @@
 //! rule and means the same to both; the initial belief that SARSOP refused ("Probabilities
 //! sum up to 2") is refused by the emulation too; and each rule has a file that breaks it.
 
-use tandem_pomdp::{Momdp, Names, PomdpBuilder, parse_pomdp, parse_pomdpx, to_pomdpx_string};
+use tandem_pomdp::{Momdp, parse_pomdp, parse_pomdpx, to_pomdpx_string};
+
+use crate::pomdpx::{ragged, treasure_by_hand as treasure};
 use tandem_testkit::sarsop::{Rule, SarsopModel, sarsop_load};
 
 /// Asserts that SARSOP's reading of a file and tandem's are the same model, densely.
@@ -82,73 +84,6 @@ fn sarsops_own_tiger_loads_and_means_the_same_to_both() {
     let tiger = tandem_testkit::tiger();
     assert_eq!(m.num_states(), tiger.num_states());
     assert_eq!(sarsop.initial, vec![0.5, 0.5]);
-}
-
-/// A mixed model with two observed parts of two hidden values each, one start.
-fn treasure() -> Momdp {
-    let names = |v: &[&str]| Names::List(v.iter().map(|s| s.to_string()).collect());
-    let mut b = PomdpBuilder::new(
-        names(&["left-a", "left-b", "right-a", "right-b"]),
-        names(&["move", "stay", "dig"]),
-        names(&["beep", "quiet"]),
-        0.9,
-    )
-    .observed_parts(names(&["left", "right"]), vec![0, 2, 4]);
-    let s = |x: usize, y: usize| x * 2 + y;
-    for x in 0..2 {
-        for y in 0..2 {
-            b.transition(s(x, y), 0, s(x, y), 0.1);
-            b.transition(s(x, y), 0, s(1 - x, y), 0.9);
-            b.transition(s(x, y), 1, s(x, y), 1.0);
-            if x == 0 {
-                b.transition(s(x, y), 2, s(0, 0), 0.5);
-                b.transition(s(x, y), 2, s(0, 1), 0.5);
-            } else {
-                b.transition(s(x, y), 2, s(x, y), 1.0);
-            }
-            let beep = if x == y { 0.8 } else { 0.3 };
-            for a in 0..3 {
-                b.observation(a, s(x, y), 0, beep);
-                b.observation(a, s(x, y), 1, 1.0 - beep);
-            }
-            b.reward(s(x, y), 0, -1.0 + 1.8 * (1 - x) as f64);
-            b.reward(s(x, y), 1, 2.0 * x as f64);
-            b.reward(s(x, y), 2, if x == y { 10.0 } else { -5.0 });
-        }
-    }
-    b.initial(s(0, 0), 0.5).initial(s(0, 1), 0.5);
-    b.build().unwrap()
-}
-
-/// A mixed model with observed parts of 1, 3 and 2 anonymous hidden values, stochastic x'
-/// and starts in two of them.
-fn ragged() -> Momdp {
-    let mut b = PomdpBuilder::new(Names::Count(6), Names::Count(2), Names::Count(3), 0.7)
-        .observed_parts(Names::Count(3), vec![0, 1, 4, 6]);
-    let mut seed = 11u64;
-    let mut next = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 33) as f64 / (1u64 << 31) as f64 + 0.01
-    };
-    for s in 0..6 {
-        for a in 0..2 {
-            let w: Vec<f64> = (0..6).map(|_| next()).collect();
-            let total: f64 = w.iter().sum();
-            for (n, wn) in w.iter().enumerate() {
-                b.transition(s, a, n, wn / total);
-            }
-            let z: Vec<f64> = (0..3).map(|_| next()).collect();
-            let zt: f64 = z.iter().sum();
-            for (k, zk) in z.iter().enumerate() {
-                b.observation(a, s, k, zk / zt);
-            }
-            b.reward(s, a, next() * 10.0 - 5.0);
-        }
-    }
-    b.initial(0, 0.3).initial(2, 0.2).initial(4, 0.5);
-    b.build().unwrap()
 }
 
 #[test]
