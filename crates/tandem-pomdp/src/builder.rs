@@ -33,12 +33,6 @@ impl RowEntries {
         self.seq = self.seq.saturating_add(1);
     }
 
-    /// The current statement's number (every entry given since the last
-    /// [`RowEntries::next_statement`] carries it).
-    pub(crate) fn statement(&self) -> u32 {
-        self.seq
-    }
-
     /// The number of the last statement that gave row `row` an entry or cleared it, if any;
     /// the entries must have been sorted by [`RowEntries::sorted_rows`].
     pub(crate) fn last_statement(&self, row: usize) -> Option<u32> {

@@ -390,26 +390,22 @@ impl Cond {
     }
 }
 
-/// A conditional table's entries and the byte offset of each statement that gave some, so
-/// that a row that does not sum to 1 is reported at the statement that gave it last.
+/// A conditional table's entries, numbered by statement (the n-th `T:` or `O:` of the file
+/// is statement n + 1 of its table), so that a row that does not sum to 1 is reported at
+/// the statement that gave it last, found again in the text only then.
 struct Statements {
     entries: RowEntries,
-    /// Indexed by the entries' statement number.
-    at: Vec<usize>,
 }
 
 impl Statements {
     fn new(rows: usize) -> Self {
         Statements {
             entries: RowEntries::new(rows),
-            at: Vec::new(),
         }
     }
 
-    fn next_statement(&mut self, keyword: Pos) {
+    fn next_statement(&mut self) {
         self.entries.next_statement();
-        let seq = self.entries.statement() as usize;
-        self.at.resize(seq + 1, keyword.at());
     }
 }
 
@@ -506,8 +502,8 @@ impl<'a> Parser<'a> {
         }
         loop {
             match self.lex.next_token() {
-                (Tok::Kw(Kw::T), pos) => self.conditional(&mut t, Cond::Transition, pos)?,
-                (Tok::Kw(Kw::O), pos) => self.conditional(&mut t, Cond::Observation, pos)?,
+                (Tok::Kw(Kw::T), _) => self.conditional(&mut t, Cond::Transition)?,
+                (Tok::Kw(Kw::O), _) => self.conditional(&mut t, Cond::Observation)?,
                 (Tok::Kw(Kw::R), _) => self.reward(&mut t)?,
                 (Tok::Eof, _) => break,
                 (Tok::Kw(Kw::Start), pos) => {
@@ -1011,11 +1007,11 @@ impl<'a> Parser<'a> {
     /// A `T:` or an `O:` statement, after its keyword: the two conditional tables share
     /// one grammar (an action, then a row, a matrix or one entry), differing in their
     /// columns and in the keywords each allows.
-    fn conditional(&mut self, t: &mut Tables, table: Cond, keyword: Pos) -> Result<()> {
+    fn conditional(&mut self, t: &mut Tables, table: Cond) -> Result<()> {
         self.expect_colon()?;
         let (n_s, n_a) = (t.n_s, t.n_a);
         let n_c = table.columns(t);
-        t.statements(table).next_statement(keyword);
+        t.statements(table).next_statement();
         if table == Cond::Observation {
             t.any_observation = true;
         }
@@ -1266,10 +1262,34 @@ impl<'a> Parser<'a> {
             },
         };
         let (at, given) = match st.entries.last_statement(row) {
-            Some(seq) => (st.at[seq as usize], true),
+            // Statement numbers start at 2 (the first `next_statement` of a table).
+            Some(seq) => (self.statement_at(table, seq.saturating_sub(1)), true),
             None => (self.src.len(), false),
         };
         self.err_at(at, SyntaxErrorKind::RowSum { place, sum, given })
+    }
+
+    /// The byte offset of the `n`-th (from 1) statement of `table` in the file: the `n`-th
+    /// `T` (or `O`) keyword, which only starts statements.
+    fn statement_at(&self, table: Cond, n: u32) -> usize {
+        let keyword = match table {
+            Cond::Transition => Kw::T,
+            Cond::Observation => Kw::O,
+        };
+        let mut lex = Lexer::new(self.src);
+        let mut seen = 0;
+        loop {
+            match lex.next_token() {
+                (Tok::Eof, pos) => return pos.at(),
+                (Tok::Kw(k), pos) if k == keyword => {
+                    seen += 1;
+                    if seen == n {
+                        return pos.at();
+                    }
+                }
+                _ => {}
+            }
+        }
     }
 
     fn finish(self, t: Tables) -> Result<Momdp> {
@@ -1289,6 +1309,8 @@ impl<'a> Parser<'a> {
         let mut trans = trans;
         let transitions = trans.entries.sorted_rows();
         self.check_sums(&trans, &transitions, Cond::Transition, n_a)?;
+        // The entries are no longer needed: free them before the model is built.
+        drop(trans);
         // With a single observation and no `O:` line, the observation is certain: the rows
         // can only be [1], so they need not be spelled out.
         let observation_rows = if n_z == 1 && !any_observation {
@@ -1297,6 +1319,7 @@ impl<'a> Parser<'a> {
             let mut obs = obs;
             let rows = obs.entries.sorted_rows();
             self.check_sums(&obs, &rows, Cond::Observation, n_a)?;
+            drop(obs);
             rows
         };
         if let Some(at) = start_at {
