@@ -46,9 +46,10 @@ pub enum BuildError {
     /// The MOMDP could need more memory than allowed
     /// ([`ScenarioStats::momdp_bytes_bound`](crate::ScenarioStats)).
     #[error(
-        "scenario {name} ({width}×{height}, {objects} objects) could need up to {} for its \
+        "scenario {} ({width}×{height}, {objects} objects) could need up to {} for its \
          enumerated model, more than the limit of {} (raise it with --max-memory, or plan \
          online with `--solver online`, which never enumerates the states)",
+        tandem_pomdp::Shown(name),
         human_bytes(*.bound),
         human_bytes(*.limit)
     )]
