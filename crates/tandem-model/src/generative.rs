@@ -25,10 +25,12 @@ use rand::Rng;
 use tandem_pomdp::{sample_weighted, uniform_index, unit_f64};
 
 use crate::build::ACTIONS;
-use crate::domain::{Boltzmann, Domain, HiddenDist, IntentionDist, MAX_HIDDEN, MAX_LABELS};
+use crate::domain::Form;
+use crate::domain::{Boltzmann, Domain};
+use crate::limits::{HiddenDist, IntentionDist, MAX_HIDDEN, MAX_LABELS, MAX_OBJECTS};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::state::{Action, Event, Events, Intention, Observed, Status};
-use crate::types::{Choice, Form};
+use crate::types::Choice;
 
 /// A full state of the domain: the observed part and the human's intention.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -41,7 +43,7 @@ pub struct State {
 
 /// One sampled step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Step {
+pub struct SampledStep {
     /// The state reached.
     pub next: State,
     /// The human's action drawn from the model (`Wait` from a terminal state, where none is
@@ -353,7 +355,7 @@ impl Generative {
     /// Samples a step from (x, y) under robot action `a_r` as the first type (the only
     /// one without `[[human_types]]`): see [`Generative::sample_as`].
     #[inline]
-    pub fn sample<R: Rng + ?Sized>(&self, s: State, a_r: Action, rng: &mut R) -> Step {
+    pub fn sample<R: Rng + ?Sized>(&self, s: State, a_r: Action, rng: &mut R) -> SampledStep {
         self.sample_as(0, s, a_r, rng)
     }
 
@@ -362,10 +364,16 @@ impl Generative {
     /// next intention. From a terminal x the state stays (with intention `none`), with no
     /// event and reward 0, and nothing is drawn.
     #[inline]
-    pub fn sample_as<R: Rng + ?Sized>(&self, t: usize, s: State, a_r: Action, rng: &mut R) -> Step {
+    pub fn sample_as<R: Rng + ?Sized>(
+        &self,
+        t: usize,
+        s: State,
+        a_r: Action,
+        rng: &mut R,
+    ) -> SampledStep {
         let d = &self.domain;
         if d.is_terminal(s.x) {
-            return Step {
+            return SampledStep {
                 next: State {
                     x: s.x,
                     y: Intention::None,
@@ -412,7 +420,7 @@ impl Generative {
                 (a_h, x, events, y)
             }
         };
-        Step {
+        SampledStep {
             next: State { x, y },
             human: a_h,
             events,
@@ -940,7 +948,7 @@ impl Generative {
         if x.robot() == x.human() {
             return Err(StateError::SharedCell(x.robot()));
         }
-        for index in k..crate::scenario::MAX_OBJECTS {
+        for index in k..MAX_OBJECTS {
             if x.status(index) != Status::Floor {
                 return Err(StateError::NoSuchObject { index, objects: k });
             }

@@ -7,6 +7,10 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+use tandem_pomdp::{Shown, ShownLines};
+
+use crate::limits::{MAX_HIDDEN, MAX_OBJECTS, MAX_SIDE};
+
 /// A grid cell `[x, y]`: x is the column from the west edge, y the row from the north edge.
 /// In TOML it is exactly two integers; a third element is an error, not ignored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -182,25 +186,16 @@ pub struct Scenario {
     pub human_types: Vec<HumanType>,
 }
 
-/// The most objects a scenario may have: the observed part packs two status bits per
-/// object beside the two 16-bit cells, and 16 objects fill its 64 bits.
-pub const MAX_OBJECTS: usize = 16;
-
-/// The largest grid side: cells are numbered row-major in 16 bits, and 255 × 255 = 65,025
-/// cells keep every index below 2^16. (The domain's tables take about 1 kB per cell with 16
-/// objects, some 60 MB at the largest grid; only the online planner can use such grids.)
-pub const MAX_SIDE: u16 = 255;
-
 /// Why a scenario was refused.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ScenarioError {
     /// The TOML does not parse or does not fit the schema (the message names the line and
     /// column).
-    #[error("{0}")]
+    #[error("{}", ShownLines(.0))]
     Toml(String),
     /// A field has a bad value.
-    #[error("{field}: {problem}")]
+    #[error("{}: {}", Shown(field), ShownLines(problem))]
     Invalid {
         /// The field, e.g. `objects[2]` or `human_model.switch`.
         field: String,
@@ -208,7 +203,7 @@ pub enum ScenarioError {
         problem: String,
     },
     /// No embedded scenario has this name.
-    #[error("unknown scenario `{name}` (embedded: {known})")]
+    #[error("unknown scenario `{}` (embedded: {known})", Shown(name))]
     Unknown {
         /// The name asked for.
         name: String,
@@ -245,50 +240,6 @@ impl Scenario {
             human_model: HumanModelParams::PAPER,
             human_types: Vec::new(),
         }
-    }
-
-    /// The names of the embedded scenarios: `paper`, then `grid-3` ... `grid-12`, then the
-    /// examples of the `grid-N-kK` family (`grid-6-k5`, `grid-10-k8`, `grid-20-k12`,
-    /// `grid-32-k16`); [`Scenario::embedded`] accepts every valid `grid-N-kK`, which are too
-    /// many to list.
-    pub fn embedded_names() -> Vec<String> {
-        std::iter::once("paper".to_string())
-            .chain((3..=12).map(|n| format!("grid-{n}")))
-            .chain(
-                crate::embedded::FAMILY_EXAMPLES
-                    .iter()
-                    .map(|(n, k)| format!("grid-{n}-k{k}")),
-            )
-            .collect()
-    }
-
-    /// An embedded scenario by name. `paper` is `grid-5`, the paper's setting; `grid-N-kK`
-    /// is [`Scenario::grid_with_objects`] for N from 3 to [`MAX_SIDE`] and K from 1 to
-    /// [`MAX_OBJECTS`] (at most N² - 3), and a member that cannot be placed is refused
-    /// naming the limit.
-    pub fn embedded(name: &str) -> Result<Scenario, ScenarioError> {
-        if let Some(member) = crate::embedded::family_member(name) {
-            return member;
-        }
-        if name == "paper" {
-            let mut s = Scenario::grid(5);
-            s.name = "paper".to_string();
-            return Ok(s);
-        }
-        if let Some(n) = name
-            .strip_prefix("grid-")
-            .and_then(|n| n.parse::<u16>().ok())
-            && (3..=12).contains(&n)
-        {
-            return Ok(Scenario::grid(n));
-        }
-        Err(ScenarioError::Unknown {
-            name: name.to_string(),
-            known: format!(
-                "{}, and every grid-N-kK with N from 3 to {MAX_SIDE} and K from 1 to {MAX_OBJECTS}",
-                Scenario::embedded_names().join(", ")
-            ),
-        })
     }
 
     /// Reads and validates a scenario from TOML text.
@@ -493,7 +444,7 @@ impl Scenario {
     fn validate_types(&self) -> Result<(), ScenarioError> {
         let types = &self.human_types;
         let labels = self.objects.len() + 1;
-        if types.len() * labels > crate::domain::MAX_HIDDEN {
+        if types.len() * labels > MAX_HIDDEN {
             return Err(invalid(
                 "human_types",
                 format!(
@@ -502,7 +453,7 @@ impl Scenario {
                     types.len(),
                     self.objects.len(),
                     types.len() * labels,
-                    crate::domain::MAX_HIDDEN
+                    MAX_HIDDEN
                 ),
             ));
         }
@@ -541,6 +492,22 @@ impl Scenario {
                     ),
                 ));
             }
+            let largest = largest_prior(types);
+            if t.prior < largest / MAX_PRIOR_FACTOR {
+                let j = types
+                    .iter()
+                    .position(|u| u.prior == largest)
+                    .expect("the largest is one of them");
+                return Err(invalid(
+                    field("prior"),
+                    format!(
+                        "{:?} is too small beside human_types[{j}].prior = {largest:?} (priors \
+                         must be within a factor of {:e} of each other, or the smaller would be \
+                         0 once normalised)",
+                        t.prior, MAX_PRIOR_FACTOR
+                    ),
+                ));
+            }
             match &t.kind {
                 TypeKind::Boltzmann(m) => check_boltzmann(&format!("human_types[{i}]"), m)?,
                 TypeKind::ClosestFirst { noise } => check_probability(&field("noise"), *noise)?,
@@ -567,6 +534,30 @@ impl Scenario {
             self.human_types.clone()
         }
     }
+}
+
+/// How many times the smallest prior the largest may be: beyond it the smaller would
+/// underflow once normalised.
+const MAX_PRIOR_FACTOR: f64 = 1e300;
+
+fn largest_prior(types: &[HumanType]) -> f64 {
+    types.iter().map(|t| t.prior).fold(0.0, f64::max)
+}
+
+/// The priors of `types` normalised to sum to 1: each divided by their sum, or, when the
+/// sum overflows (two priors of 1e308), by the largest first, so that the sum is in
+/// [1, n]. For priors that [`Scenario::validate`] accepts every result is finite and above
+/// 0 (no prior is below 1e-300 times the largest).
+pub(crate) fn normalised_priors(types: &[HumanType]) -> Vec<f64> {
+    let total: f64 = types.iter().map(|t| t.prior).sum();
+    if total.is_finite() {
+        return types.iter().map(|t| t.prior / total).collect();
+    }
+    let largest = largest_prior(types);
+    let scaled: Vec<f64> = types.iter().map(|t| t.prior / largest).collect();
+    // Each scaled prior is in (0, 1] and the largest is 1: the sum is in [1, n].
+    let total: f64 = scaled.iter().sum();
+    scaled.into_iter().map(|w| w / total).collect()
 }
 
 /// The probability of a uniformly random move that a deterministic kind (`closest-first`,

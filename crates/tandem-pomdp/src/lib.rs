@@ -43,6 +43,7 @@ mod model;
 mod nearest;
 pub mod online;
 mod policy;
+mod shown;
 
 pub use belief::{Belief, Branch};
 pub use builder::PomdpBuilder;
@@ -51,7 +52,7 @@ pub use error::{BeliefError, ModelError, Place};
 pub use format::pomdpx::{PomdpxError, parse_pomdpx, to_pomdpx_string, write_pomdpx};
 pub use format::sarsop_policy::{read_sarsop_policy, write_sarsop_policy};
 pub use format::{ParseError, parse_pomdp, to_pomdp_string, write_pomdp};
-pub use generative::{Step, sample_weighted, uniform_index, unit_f64};
+pub use generative::{SampledTransition, sample_weighted, uniform_index, unit_f64};
 pub use joint::JointMdp;
 pub use model::{MAX_VALUE, Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows};
 pub use nearest::nearest;
@@ -59,3 +60,9 @@ pub use online::{OnlineModel, OutcomePart, Outcomes, Particle, ParticleStep, Spa
 pub use policy::{
     AlphaVectorPolicy, AlphaVectors, Policy, TIE_TOLERANCE, first_best, value_at_initial,
 };
+pub use shown::{Shown, ShownLines, escape};
+
+/// The crate README's examples, compiled and run as doctests so that a stale one fails.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -17,12 +17,14 @@
 //! The work is linear in the file size plus the size of the model it describes (a line
 //! like `T: a uniform` describes |S|² entries).
 
-use crate::Bytes;
 use crate::builder::RowEntries;
 use crate::error::ModelError;
+use crate::error::Place;
 use crate::format::lexer::{Kw, Lexer, Pos, Tok};
+use crate::format::position::line_col;
 use crate::hash::FastMap;
-use crate::model::{Momdp, MomdpParts, Names};
+use crate::model::{Momdp, MomdpParts, Names, ROW_TOLERANCE, SparseRows, first_bad_row};
+use crate::{Bytes, Shown};
 
 /// Limits that keep a file from exhausting memory: a file that would need more is refused
 /// before the memory is allocated.
@@ -58,7 +60,7 @@ pub enum SyntaxErrorKind {
         found: String,
     },
     /// A name that is not declared.
-    #[error("unknown {set} `{name}`")]
+    #[error("unknown {set} `{}`", Shown(name))]
     UnknownName {
         /// states, actions or observations.
         set: &'static str,
@@ -76,7 +78,7 @@ pub enum SyntaxErrorKind {
         count: usize,
     },
     /// A name declared twice.
-    #[error("{set} name `{name}` is declared twice")]
+    #[error("{set} name `{}` is declared twice", Shown(name))]
     DuplicateName {
         /// states, actions or observations.
         set: &'static str,
@@ -147,6 +149,20 @@ pub enum SyntaxErrorKind {
         /// The statement.
         context: &'static str,
     },
+    /// A distribution that does not sum to 1 (a row of T or O, or the start), placed at the
+    /// statement that gave it last, or at the end of the file when none gives it.
+    #[error(
+        "{place} sums to {sum}, not 1 (tolerance 1e-5){}",
+        if *given { "" } else { ": no statement gives it" }
+    )]
+    RowSum {
+        /// Which row.
+        place: Place,
+        /// Its sum.
+        sum: f64,
+        /// Whether some statement gives the row.
+        given: bool,
+    },
     /// `start include:`/`exclude:` leaving no state.
     #[error("the start distribution includes no state")]
     EmptyStart,
@@ -216,6 +232,21 @@ pub enum ParseError {
     Model(#[from] ModelError),
 }
 
+impl ParseError {
+    /// Whether the file was refused for the size of the model it declares (beyond the
+    /// memory limit, or more members than an index can number) rather than for being
+    /// invalid: a front end then says "too large for the limit", not "not a valid file".
+    pub fn is_too_large(&self) -> bool {
+        matches!(
+            self,
+            ParseError::Syntax {
+                kind: SyntaxErrorKind::TooLarge { .. } | SyntaxErrorKind::TooMany { .. },
+                ..
+            }
+        )
+    }
+}
+
 type Result<T> = std::result::Result<T, ParseError>;
 
 /// Parses a `.pomdp` file held in memory, with the default limits.
@@ -226,20 +257,13 @@ pub fn parse_pomdp(src: &str) -> Result<Momdp> {
 /// Parses a `.pomdp` file from raw bytes: like [`parse_pomdp`], but bytes that are not UTF-8
 /// are reported with their line and column.
 pub fn parse_pomdp_bytes(bytes: &[u8], options: &ParseOptions) -> Result<Momdp> {
-    match std::str::from_utf8(bytes) {
+    match crate::format::position::utf8(bytes) {
         Ok(src) => parse_pomdp_with(src, options),
-        Err(e) => {
-            let good = &bytes[..e.valid_up_to()];
-            let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
-            let line_start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-            let column =
-                std::str::from_utf8(&good[line_start..]).map_or(0, |s| s.chars().count()) + 1;
-            Err(ParseError::Syntax {
-                line,
-                column,
-                kind: SyntaxErrorKind::NotUtf8,
-            })
-        }
+        Err((line, column)) => Err(ParseError::Syntax {
+            line,
+            column,
+            kind: SyntaxErrorKind::NotUtf8,
+        }),
     }
 }
 
@@ -298,8 +322,10 @@ struct Tables {
     n_a: usize,
     n_z: usize,
     start: Vec<f64>,
-    trans: RowEntries,
-    obs: RowEntries,
+    trans: Statements,
+    obs: Statements,
+    /// Where the `start` statement is, if there is one.
+    start_at: Option<usize>,
     /// Whether any `O:` statement was given.
     any_observation: bool,
     /// Reward rules by (a, s) pattern, then (s', o) pattern (`WILD` for `*`):
@@ -310,6 +336,86 @@ struct Tables {
     reward_seq: u32,
     entries: u64,
     max_entries: u64,
+}
+
+/// The two conditional tables of the format: T(s' | s, a) and O(z | a, s'), both with one
+/// row per (state, action) at `state * actions + action`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Cond {
+    Transition,
+    Observation,
+}
+
+impl Cond {
+    /// The set a row's entries range over.
+    fn column_set(self) -> Which {
+        match self {
+            Cond::Transition => Which::State,
+            Cond::Observation => Which::Observation,
+        }
+    }
+    fn columns(self, t: &Tables) -> usize {
+        match self {
+            Cond::Transition => t.n_s,
+            Cond::Observation => t.n_z,
+        }
+    }
+    fn row_word(self) -> &'static str {
+        match self {
+            Cond::Transition => "a transition row",
+            Cond::Observation => "an observation row",
+        }
+    }
+    fn matrix_word(self) -> &'static str {
+        match self {
+            Cond::Transition => "a transition matrix",
+            Cond::Observation => "an observation matrix",
+        }
+    }
+    /// Where a keyword that this table does not allow in a row (`identity` for T, `reset`
+    /// and `identity` for O) was found.
+    fn row_context(self) -> &'static str {
+        match self {
+            Cond::Transition => "a transition row (`identity` is a whole matrix: `T: a identity`)",
+            Cond::Observation => "an observation row",
+        }
+    }
+    /// Where a keyword that this table does not allow for a whole matrix (`reset` for T,
+    /// `reset` and `identity` for O) was found.
+    fn matrix_context(self) -> &'static str {
+        match self {
+            Cond::Transition => "a whole transition matrix (`reset` is a row: `T: a : s reset`)",
+            Cond::Observation => "an observation matrix",
+        }
+    }
+}
+
+/// A conditional table's entries, numbered by statement (the n-th `T:` or `O:` of the file
+/// is statement n + 1 of its table), so that a row that does not sum to 1 is reported at
+/// the statement that gave it last, found again in the text only then.
+struct Statements {
+    entries: RowEntries,
+}
+
+impl Statements {
+    fn new(rows: usize) -> Self {
+        Statements {
+            entries: RowEntries::new(rows),
+        }
+    }
+
+    fn next_statement(&mut self) {
+        self.entries.next_statement();
+    }
+}
+
+impl Tables {
+    fn statements(&mut self, table: Cond) -> &mut Statements {
+        match table {
+            Cond::Transition => &mut self.trans,
+            Cond::Observation => &mut self.obs,
+        }
+    }
 }
 
 impl<'a> Parser<'a> {
@@ -381,8 +487,9 @@ impl<'a> Parser<'a> {
             n_a,
             n_z,
             start: vec![1.0 / n_s as f64; n_s],
-            trans: RowEntries::new(n_s * n_a),
-            obs: RowEntries::new(n_s * n_a),
+            trans: Statements::new(n_s * n_a),
+            obs: Statements::new(n_s * n_a),
+            start_at: None,
             any_observation: false,
             rewards: FastMap::default(),
             reward_detail: FastMap::default(),
@@ -395,8 +502,8 @@ impl<'a> Parser<'a> {
         }
         loop {
             match self.lex.next_token() {
-                (Tok::Kw(Kw::T), _) => self.transition(&mut t)?,
-                (Tok::Kw(Kw::O), _) => self.observation(&mut t)?,
+                (Tok::Kw(Kw::T), _) => self.conditional(&mut t, Cond::Transition)?,
+                (Tok::Kw(Kw::O), _) => self.conditional(&mut t, Cond::Observation)?,
                 (Tok::Kw(Kw::R), _) => self.reward(&mut t)?,
                 (Tok::Eof, _) => break,
                 (Tok::Kw(Kw::Start), pos) => {
@@ -798,7 +905,8 @@ impl<'a> Parser<'a> {
     }
 
     fn start(&mut self, t: &mut Tables) -> Result<()> {
-        self.lex.next_token(); // `start`
+        let (_, keyword) = self.lex.next_token(); // `start`
+        t.start_at = Some(keyword.at());
         let n_s = t.n_s;
         match self.lex.next_token() {
             (Tok::Colon, _) => match self.lex.peek() {
@@ -896,78 +1004,90 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    fn transition(&mut self, t: &mut Tables) -> Result<()> {
+    /// A `T:` or an `O:` statement, after its keyword: the two conditional tables share
+    /// one grammar (an action, then a row, a matrix or one entry), differing in their
+    /// columns and in the keywords each allows.
+    fn conditional(&mut self, t: &mut Tables, table: Cond) -> Result<()> {
         self.expect_colon()?;
         let (n_s, n_a) = (t.n_s, t.n_a);
-        t.trans.next_statement();
+        let n_c = table.columns(t);
+        t.statements(table).next_statement();
+        if table == Cond::Observation {
+            t.any_observation = true;
+        }
         let a = self.member(Which::Action)?;
         let (tok, pos) = self.lex.peek();
         if tok == Tok::Colon {
             self.lex.next_token();
+            // The state of the row: s for T, s' for O.
             let s = self.member(Which::State)?;
             let (tok, pos) = self.lex.peek();
             let rows = a.count(n_a) * s.count(n_s);
+            let each_row = |t: &mut Tables, f: &mut dyn FnMut(&mut RowEntries, usize)| {
+                let entries = &mut t.statements(table).entries;
+                for a in a.range(n_a) {
+                    for s in s.range(n_s) {
+                        f(entries, s * n_a + a);
+                    }
+                }
+            };
             match tok {
                 Tok::Colon => {
                     self.lex.next_token();
-                    let next = self.member(Which::State)?;
+                    let c = self.member(table.column_set())?;
                     let p = self.prob()?;
-                    self.budget(t, rows.saturating_mul(next.count(n_s)) as u64, pos)?;
-                    for a in a.range(n_a) {
-                        for s in s.range(n_s) {
-                            for n in next.range(n_s) {
-                                t.trans.set(s * n_a + a, n as u32, p);
-                            }
+                    self.budget(t, rows.saturating_mul(c.count(n_c)) as u64, pos)?;
+                    each_row(t, &mut |e, row| {
+                        for c in c.range(n_c) {
+                            e.set(row, c as u32, p);
                         }
-                    }
+                    });
                 }
                 Tok::Kw(Kw::Uniform) => {
                     self.lex.next_token();
-                    self.budget(t, rows.saturating_mul(n_s) as u64, pos)?;
-                    let p = 1.0 / n_s as f64;
-                    for a in a.range(n_a) {
-                        for s in s.range(n_s) {
-                            t.trans.clear_row(s * n_a + a);
-                            for n in 0..n_s {
-                                t.trans.set(s * n_a + a, n as u32, p);
-                            }
+                    self.budget(t, rows.saturating_mul(n_c) as u64, pos)?;
+                    let p = 1.0 / n_c as f64;
+                    each_row(t, &mut |e, row| {
+                        e.clear_row(row);
+                        for c in 0..n_c {
+                            e.set(row, c as u32, p);
                         }
-                    }
+                    });
                 }
-                Tok::Kw(Kw::Reset) => {
+                Tok::Kw(Kw::Reset) if table == Cond::Transition => {
                     self.lex.next_token();
                     let support = t.start.iter().filter(|&&p| p > 0.0).count();
                     self.budget(t, rows.saturating_mul(support) as u64, pos)?;
-                    for a in a.range(n_a) {
-                        for s in s.range(n_s) {
-                            t.trans.clear_row(s * n_a + a);
-                            for (n, &p) in t.start.iter().enumerate() {
-                                if p > 0.0 {
-                                    t.trans.set(s * n_a + a, n as u32, p);
-                                }
+                    let start = std::mem::take(&mut t.start);
+                    each_row(t, &mut |e, row| {
+                        e.clear_row(row);
+                        for (n, &p) in start.iter().enumerate() {
+                            if p > 0.0 {
+                                e.set(row, n as u32, p);
                             }
                         }
-                    }
+                    });
+                    t.start = start;
                 }
-                Tok::Kw(Kw::Identity) => {
+                Tok::Kw(k @ (Kw::Reset | Kw::Identity)) => {
                     return self.err(
                         pos,
                         SyntaxErrorKind::NotAllowed {
-                            what: "identity",
-                            context: "a transition row (`identity` is a whole matrix: `T: a identity`)",
+                            what: k.text(),
+                            context: table.row_context(),
                         },
                     );
                 }
                 _ => {
-                    self.budget(t, rows.saturating_mul(n_s) as u64, pos)?;
-                    let trans = &mut t.trans;
-                    self.probs("a transition row", n_s, |k, p| {
+                    self.budget(t, rows.saturating_mul(n_c) as u64, pos)?;
+                    let entries = &mut t.statements(table).entries;
+                    self.probs(table.row_word(), n_c, |k, p| {
                         for a in a.range(n_a) {
                             for s in s.range(n_s) {
                                 if k == 0 {
-                                    trans.clear_row(s * n_a + a);
+                                    entries.clear_row(s * n_a + a);
                                 }
-                                trans.set(s * n_a + a, k as u32, p);
+                                entries.set(s * n_a + a, k as u32, p);
                             }
                         }
                     })?;
@@ -976,13 +1096,14 @@ impl<'a> Parser<'a> {
         } else {
             let actions = a.count(n_a);
             match tok {
-                Tok::Kw(Kw::Identity) => {
+                Tok::Kw(Kw::Identity) if table == Cond::Transition => {
                     self.lex.next_token();
                     self.budget(t, actions.saturating_mul(n_s) as u64, pos)?;
+                    let e = &mut t.statements(table).entries;
                     for a in a.range(n_a) {
                         for s in 0..n_s {
-                            t.trans.clear_row(s * n_a + a);
-                            t.trans.set(s * n_a + a, s as u32, 1.0);
+                            e.clear_row(s * n_a + a);
+                            e.set(s * n_a + a, s as u32, 1.0);
                         }
                     }
                 }
@@ -990,85 +1111,16 @@ impl<'a> Parser<'a> {
                     self.lex.next_token();
                     self.budget(
                         t,
-                        actions.saturating_mul(n_s).saturating_mul(n_s) as u64,
+                        actions.saturating_mul(n_s).saturating_mul(n_c) as u64,
                         pos,
                     )?;
-                    let p = 1.0 / n_s as f64;
+                    let p = 1.0 / n_c as f64;
+                    let e = &mut t.statements(table).entries;
                     for a in a.range(n_a) {
                         for s in 0..n_s {
-                            t.trans.clear_row(s * n_a + a);
-                            for n in 0..n_s {
-                                t.trans.set(s * n_a + a, n as u32, p);
-                            }
-                        }
-                    }
-                }
-                Tok::Kw(Kw::Reset) => {
-                    return self.err(
-                        pos,
-                        SyntaxErrorKind::NotAllowed {
-                            what: "reset",
-                            context: "a whole transition matrix (`reset` is a row: `T: a : s reset`)",
-                        },
-                    );
-                }
-                _ => {
-                    self.budget(
-                        t,
-                        actions.saturating_mul(n_s).saturating_mul(n_s) as u64,
-                        pos,
-                    )?;
-                    let trans = &mut t.trans;
-                    self.probs("a transition matrix", n_s.saturating_mul(n_s), |k, p| {
-                        let (s, n) = (k / n_s, k % n_s);
-                        for a in a.range(n_a) {
-                            if n == 0 {
-                                trans.clear_row(s * n_a + a);
-                            }
-                            trans.set(s * n_a + a, n as u32, p);
-                        }
-                    })?;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn observation(&mut self, t: &mut Tables) -> Result<()> {
-        self.expect_colon()?;
-        let (n_s, n_a, n_z) = (t.n_s, t.n_a, t.n_z);
-        t.obs.next_statement();
-        t.any_observation = true;
-        let a = self.member(Which::Action)?;
-        let (tok, pos) = self.lex.peek();
-        if tok == Tok::Colon {
-            self.lex.next_token();
-            let next = self.member(Which::State)?;
-            let (tok, pos) = self.lex.peek();
-            let rows = a.count(n_a) * next.count(n_s);
-            match tok {
-                Tok::Colon => {
-                    self.lex.next_token();
-                    let z = self.member(Which::Observation)?;
-                    let p = self.prob()?;
-                    self.budget(t, rows.saturating_mul(z.count(n_z)) as u64, pos)?;
-                    for a in a.range(n_a) {
-                        for n in next.range(n_s) {
-                            for z in z.range(n_z) {
-                                t.obs.set(n * n_a + a, z as u32, p);
-                            }
-                        }
-                    }
-                }
-                Tok::Kw(Kw::Uniform) => {
-                    self.lex.next_token();
-                    self.budget(t, rows.saturating_mul(n_z) as u64, pos)?;
-                    let p = 1.0 / n_z as f64;
-                    for a in a.range(n_a) {
-                        for n in next.range(n_s) {
-                            t.obs.clear_row(n * n_a + a);
-                            for z in 0..n_z {
-                                t.obs.set(n * n_a + a, z as u32, p);
+                            e.clear_row(s * n_a + a);
+                            for c in 0..n_c {
+                                e.set(s * n_a + a, c as u32, p);
                             }
                         }
                     }
@@ -1078,68 +1130,24 @@ impl<'a> Parser<'a> {
                         pos,
                         SyntaxErrorKind::NotAllowed {
                             what: k.text(),
-                            context: "an observation row",
-                        },
-                    );
-                }
-                _ => {
-                    self.budget(t, rows.saturating_mul(n_z) as u64, pos)?;
-                    let obs = &mut t.obs;
-                    self.probs("an observation row", n_z, |k, p| {
-                        for a in a.range(n_a) {
-                            for n in next.range(n_s) {
-                                if k == 0 {
-                                    obs.clear_row(n * n_a + a);
-                                }
-                                obs.set(n * n_a + a, k as u32, p);
-                            }
-                        }
-                    })?;
-                }
-            }
-        } else {
-            let actions = a.count(n_a);
-            match tok {
-                Tok::Kw(Kw::Uniform) => {
-                    self.lex.next_token();
-                    self.budget(
-                        t,
-                        actions.saturating_mul(n_s).saturating_mul(n_z) as u64,
-                        pos,
-                    )?;
-                    let p = 1.0 / n_z as f64;
-                    for a in a.range(n_a) {
-                        for n in 0..n_s {
-                            t.obs.clear_row(n * n_a + a);
-                            for z in 0..n_z {
-                                t.obs.set(n * n_a + a, z as u32, p);
-                            }
-                        }
-                    }
-                }
-                Tok::Kw(k @ (Kw::Reset | Kw::Identity)) => {
-                    return self.err(
-                        pos,
-                        SyntaxErrorKind::NotAllowed {
-                            what: k.text(),
-                            context: "an observation matrix",
+                            context: table.matrix_context(),
                         },
                     );
                 }
                 _ => {
                     self.budget(
                         t,
-                        actions.saturating_mul(n_s).saturating_mul(n_z) as u64,
+                        actions.saturating_mul(n_s).saturating_mul(n_c) as u64,
                         pos,
                     )?;
-                    let obs = &mut t.obs;
-                    self.probs("an observation matrix", n_s.saturating_mul(n_z), |k, p| {
-                        let (n, z) = (k / n_z, k % n_z);
+                    let entries = &mut t.statements(table).entries;
+                    self.probs(table.matrix_word(), n_s.saturating_mul(n_c), |k, p| {
+                        let (s, c) = (k / n_c, k % n_c);
                         for a in a.range(n_a) {
-                            if z == 0 {
-                                obs.clear_row(n * n_a + a);
+                            if c == 0 {
+                                entries.clear_row(s * n_a + a);
                             }
-                            obs.set(n * n_a + a, z as u32, p);
+                            entries.set(s * n_a + a, c as u32, p);
                         }
                     })?;
                 }
@@ -1220,6 +1228,70 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
+    fn err_at<T>(&self, at: usize, kind: SyntaxErrorKind) -> Result<T> {
+        let (line, column) = line_col(self.src, at);
+        Err(ParseError::Syntax { line, column, kind })
+    }
+
+    /// Refuses the first row of a conditional table that does not sum to 1, at the
+    /// statement that gave it last (or at the end of the file when none gives it), before
+    /// the model checks it without knowing where it was written.
+    fn check_sums(
+        &self,
+        st: &Statements,
+        rows: &SparseRows,
+        table: Cond,
+        n_a: usize,
+    ) -> Result<()> {
+        let Some((row, sum)) = first_bad_row(rows) else {
+            return Ok(());
+        };
+        let states = &self.states.as_ref().expect("checked").names;
+        let actions = &self.actions.as_ref().expect("checked").names;
+        let (state, action) = (states.name(row / n_a), actions.name(row % n_a));
+        let place = match table {
+            Cond::Transition => Place::Transition {
+                state,
+                action,
+                next: None,
+            },
+            Cond::Observation => Place::Observation {
+                next: state,
+                action,
+                observation: None,
+            },
+        };
+        let (at, given) = match st.entries.last_statement(row) {
+            // Statement numbers start at 2 (the first `next_statement` of a table).
+            Some(seq) => (self.statement_at(table, seq.saturating_sub(1)), true),
+            None => (self.src.len(), false),
+        };
+        self.err_at(at, SyntaxErrorKind::RowSum { place, sum, given })
+    }
+
+    /// The byte offset of the `n`-th (from 1) statement of `table` in the file: the `n`-th
+    /// `T` (or `O`) keyword, which only starts statements.
+    fn statement_at(&self, table: Cond, n: u32) -> usize {
+        let keyword = match table {
+            Cond::Transition => Kw::T,
+            Cond::Observation => Kw::O,
+        };
+        let mut lex = Lexer::new(self.src);
+        let mut seen = 0;
+        loop {
+            match lex.next_token() {
+                (Tok::Eof, pos) => return pos.at(),
+                (Tok::Kw(k), pos) if k == keyword => {
+                    seen += 1;
+                    if seen == n {
+                        return pos.at();
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
     fn finish(self, t: Tables) -> Result<Momdp> {
         let Tables {
             n_s,
@@ -1228,11 +1300,41 @@ impl<'a> Parser<'a> {
             start,
             trans,
             obs,
+            start_at,
             any_observation,
             rewards,
             reward_detail,
             ..
         } = t;
+        let mut trans = trans;
+        let transitions = trans.entries.sorted_rows();
+        self.check_sums(&trans, &transitions, Cond::Transition, n_a)?;
+        // The entries are no longer needed: free them before the model is built.
+        drop(trans);
+        // With a single observation and no `O:` line, the observation is certain: the rows
+        // can only be [1], so they need not be spelled out.
+        let observation_rows = if n_z == 1 && !any_observation {
+            crate::model::SparseRows::new()
+        } else {
+            let mut obs = obs;
+            let rows = obs.entries.sorted_rows();
+            self.check_sums(&obs, &rows, Cond::Observation, n_a)?;
+            drop(obs);
+            rows
+        };
+        if let Some(at) = start_at {
+            let sum = start.iter().fold(0.0, |acc, &p| acc + p);
+            if (sum - 1.0).abs() > ROW_TOLERANCE {
+                return self.err_at(
+                    at,
+                    SyntaxErrorKind::RowSum {
+                        place: Place::Initial { state: None },
+                        sum,
+                        given: true,
+                    },
+                );
+            }
+        }
         let initial: Vec<(u32, f64)> = start
             .iter()
             .enumerate()
@@ -1246,14 +1348,8 @@ impl<'a> Parser<'a> {
             observations: self.observations.expect("checked").names,
             observed: Names::Count(1),
             observed_start: vec![0, n_s],
-            transitions: trans.into_rows(),
-            // With a single observation and no `O:` line, the observation is certain: the
-            // rows can only be [1], so they need not be spelled out.
-            observation_rows: if n_z == 1 && !any_observation {
-                crate::model::SparseRows::new()
-            } else {
-                obs.into_rows()
-            },
+            transitions,
+            observation_rows,
             rewards: vec![0.0; n_s * n_a],
             initial,
         })?;

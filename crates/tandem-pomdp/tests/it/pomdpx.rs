@@ -160,7 +160,7 @@ fn names(v: &[&str]) -> Names {
 }
 
 /// The treasure model built entry by entry: states (x, y) numbered x * 2 + y.
-fn treasure_by_hand() -> Momdp {
+pub(crate) fn treasure_by_hand() -> Momdp {
     let mut b = PomdpBuilder::new(
         names(&["left-a", "left-b", "right-a", "right-b"]),
         names(&["move", "stay", "dig"]),
@@ -403,7 +403,7 @@ fn the_writer_writes_a_mixed_model_as_an_observed_and_a_hidden_variable() {
 
 /// A mixed model whose observed parts have 1, 3 and 2 hidden values, with stochastic x'
 /// (so that the writer splits T into T_X · T_Y) and numbers whose quotients are not exact.
-fn ragged() -> Momdp {
+pub(crate) fn ragged() -> Momdp {
     let lens = [1usize, 3, 2];
     let starts = vec![0, 1, 4, 6];
     let mut b = PomdpBuilder::new(Names::Count(6), Names::Count(2), Names::Count(3), 0.7)
@@ -538,7 +538,13 @@ fn flat_model() -> impl Strategy<Value = Momdp> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    // A fixed seed and no persisted failures: the same cases on every run and machine.
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(2009),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn any_flat_model_reads_back_bit_for_bit(m in flat_model()) {
@@ -848,12 +854,30 @@ fn a_model_over_the_memory_limit_is_refused_before_allocating() {
         <StateVar vnamePrev="b0" vnameCurr="b1"><NumValues>10000</NumValues></StateVar>
         <ActionVar vname="act"><NumValues>100</NumValues></ActionVar>
         </Variable></pomdpx>"#;
-    let e = parse_pomdpx_with(src, &ParseOptions { max_bytes: 1 << 30 })
-        .unwrap_err()
-        .to_string();
+    let e = parse_pomdpx_with(src, &ParseOptions { max_bytes: 1 << 30 }).unwrap_err();
+    // A kind of its own, so that a front end says "too large", not "not a valid file".
+    assert!(e.is_too_large(), "{e:?}");
+    let e = e.to_string();
     assert!(
         e.starts_with("line 1, column 33: the model would need about"),
         "{e}"
+    );
+    // An invalid file is not too large, and a huge count is.
+    assert!(!parse_pomdpx("<pomdpx>").unwrap_err().is_too_large());
+    let huge = src.replace(
+        "<NumValues>100</NumValues>",
+        "<NumValues>4000000000</NumValues>",
+    );
+    let e = parse_pomdpx_with(&huge, &ParseOptions { max_bytes: 1 << 30 }).unwrap_err();
+    assert!(e.is_too_large(), "{e:?}");
+    // The .pomdp parser and SARSOP's policies say the same.
+    let pomdp = "discount: 0.9 states: 100000 actions: 100000 observations: 1";
+    let e = tandem_pomdp::parse_pomdp(pomdp).unwrap_err();
+    assert!(e.is_too_large(), "{e:?}");
+    assert!(
+        !tandem_pomdp::parse_pomdp("discount: 2")
+            .unwrap_err()
+            .is_too_large()
     );
     // An `identity` over a huge parent is counted against the limit as it is read.
     let src = r#"<pomdpx><Discount>0.9</Discount><Variable>
