@@ -103,33 +103,18 @@ impl Default for Limits {
     }
 }
 
-/// A name or a byte from a file, made safe to print: control characters (NUL, ESC, ...)
-/// are written as escapes, so that no message echoes raw bytes to a terminal.
+/// A name or a byte from a file, made safe to print: control (and bidirectional-override)
+/// characters are written as escapes, so that no message echoes raw bytes to a terminal
+/// (`tandem_pomdp::Shown`, the libraries' one rule).
 pub fn shown(text: &str) -> String {
-    escaped(text, false)
+    tandem_pomdp::escape(text).into_owned()
 }
 
-/// A whole message made safe to print, as every front end shows it: control characters
-/// are escaped but for the line breaks and tabs of a message that spans lines (a TOML
-/// error's excerpt of the file).
+/// A whole message made safe to print, as every front end shows it: escaped as [`shown`]
+/// but keeping the line breaks of a message that spans lines (a TOML error's excerpt of the
+/// file; `tandem_pomdp::ShownLines`).
 pub fn printable(message: &str) -> String {
-    escaped(message, true)
-}
-
-fn escaped(text: &str, keep_lines: bool) -> String {
-    let unsafe_char = |c: char| c.is_control() && !(keep_lines && (c == '\n' || c == '\t'));
-    if !text.chars().any(unsafe_char) {
-        return text.to_string();
-    }
-    text.chars()
-        .map(|c| {
-            if unsafe_char(c) {
-                c.escape_default().to_string()
-            } else {
-                c.to_string()
-            }
-        })
-        .collect()
+    tandem_pomdp::ShownLines(message).to_string()
 }
 
 /// The longest time limit, in seconds: 10^9 s, about 31 years. Longer ones cannot be added

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use tandem_pomdp::AlphaVectorPolicy;
 use tandem_pomdp::format::ParseOptions;
-use tandem_pomdp::format::sarsop_policy::read_sarsop_policy_bytes;
+use tandem_pomdp::format::sarsop_policy::{is_sarsop_policy, read_sarsop_policy_bytes};
 use tandem_solvers::policy_file::{self, PolicyFile, PolicyPayload};
 use tandem_solvers::{SolvedPolicy, SolverSpec};
 
@@ -15,7 +15,7 @@ use crate::Limits;
 use crate::error::{Error, Result};
 use crate::output::Output;
 use crate::read::read_bounded;
-use crate::source::{Enumerate, Model, load_model, looks_like_xml};
+use crate::source::{Enumerate, Model, load_model};
 
 /// A policy read from a file, and what computed it.
 pub struct LoadedPolicy {
@@ -42,7 +42,7 @@ pub fn policy_from_bytes(
     limits: &Limits,
 ) -> Result<LoadedPolicy> {
     let cannot = || cannot(path);
-    if looks_like_xml(bytes) {
+    if is_sarsop_policy(bytes) {
         let momdp = model.momdp().map_err(|e| e.context(cannot()))?;
         let options = ParseOptions {
             max_bytes: limits.max_bytes,
@@ -105,7 +105,7 @@ pub fn load_model_and_policy(
 ) -> Result<(Model, LoadedPolicy)> {
     let bytes = read_bounded(path, limits)?;
     let at = |e: Error| e.in_file(path.display());
-    let peek = if looks_like_xml(&bytes) {
+    let peek = if is_sarsop_policy(&bytes) {
         None
     } else {
         Some(
@@ -157,10 +157,10 @@ pub fn load_model_and_policy(
 pub fn read_alpha_vector_file(path: &Path, limits: &Limits) -> Result<PolicyFile> {
     let bytes = read_bounded(path, limits)?;
     let at = |e: Error| e.in_file(path.display());
-    if looks_like_xml(&bytes) {
+    if is_sarsop_policy(&bytes) {
         return Err(at(Error::usage(format!(
-            "{} is a SARSOP .policy file already (XML); export-policy converts tandem's \
-             policy files",
+            "{} is a SARSOP .policy file already; export-policy converts tandem's policy \
+             files",
             path.display()
         ))));
     }

@@ -13,8 +13,8 @@ use tandem_model::{
     ScenarioStats,
 };
 use tandem_pomdp::Momdp;
-use tandem_pomdp::format::pomdpx::{PomdpxError, PomdpxErrorKind, parse_pomdpx_bytes};
-use tandem_pomdp::format::{ParseError, ParseOptions, SyntaxErrorKind, parse_pomdp_bytes};
+use tandem_pomdp::format::pomdpx::{PomdpxError, parse_pomdpx_bytes};
+use tandem_pomdp::format::{ParseError, ParseOptions, parse_pomdp_bytes};
 
 use crate::error::{Error, Result};
 use crate::read::read_bounded;
@@ -154,7 +154,7 @@ fn extension(path: &Path) -> Option<String> {
 
 /// XML (`.pomdpx`, a SARSOP `.policy`) starts with `<`, after an optional byte-order mark and
 /// white space.
-pub fn looks_like_xml(bytes: &[u8]) -> bool {
+fn looks_like_xml(bytes: &[u8]) -> bool {
     let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
     bytes
         .iter()
@@ -372,13 +372,7 @@ fn pomdp_error(shown_as: &str, bytes: &[u8], e: ParseError) -> Error {
         ParseError::Syntax { line, column, .. } => (Some(*line), Some(*column)),
         _ => (None, None),
     };
-    let too_large = matches!(
-        &e,
-        ParseError::Syntax {
-            kind: SyntaxErrorKind::TooLarge { .. } | SyntaxErrorKind::TooMany { .. },
-            ..
-        }
-    );
+    let too_large = e.is_too_large();
     let mut error = if too_large {
         Error::caused(format!("cannot load {shown_as}"), &e)
     } else {
@@ -401,12 +395,10 @@ fn pomdp_error(shown_as: &str, bytes: &[u8], e: ParseError) -> Error {
 /// A `.pomdpx` parse error in the words of every front end: a model over the limit is "too
 /// large", not "invalid".
 fn pomdpx_error(shown_as: &str, e: PomdpxError) -> Error {
-    let mut error = match &e {
-        PomdpxError::At {
-            kind: PomdpxErrorKind::TooLarge { .. } | PomdpxErrorKind::TooMany { .. },
-            ..
-        } => Error::caused(format!("cannot load {shown_as}"), &e),
-        _ => Error::caused(format!("{shown_as} is not a valid .pomdpx file"), &e),
+    let mut error = if e.is_too_large() {
+        Error::caused(format!("cannot load {shown_as}"), &e)
+    } else {
+        Error::caused(format!("{shown_as} is not a valid .pomdpx file"), &e)
     };
     if let PomdpxError::At { line, column, .. } = &e {
         error = error.at(*line, *column);

@@ -111,6 +111,8 @@ fn known_sh_command(line: &str) -> Result<(), String> {
         ["python3" | "python", ..] | ["pip" | "pip3", "install", ..] => Ok(()),
         [venv, ..] if venv.starts_with("target/ci-venv/bin/") => Ok(()),
         ["tandem", ..] | ["TANDEM_SEARCH_BENCH=long", "cargo", "bench", ..] => Ok(()),
+        // SARSOP's own commands, for the comparisons the docs describe.
+        ["pomdpsol" | "pomdpsim" | "pomdpeval", ..] => Ok(()),
         ["time", rest @ ..] => known_sh_command(&rest.join(" ")),
         _ => Err("not a command of this project".into()),
     }

@@ -208,18 +208,19 @@ fn a_grid_mdp_over_the_memory_limit_is_refused_with_its_size() {
     .unwrap_err();
     assert!(matches!(err, SolverError::GridTooManyBytes { .. }));
     let model = Arc::new(tiger());
-    // The estimate (at least one transition per row) already exceeds 10 kB.
+    // The estimate (at least one transition per row, and the grid's own tables) already
+    // exceeds 10 kB.
     let err = attempt(&model, 1000, &Budget::unlimited().with_memory_limit(10_000)).unwrap_err();
     assert!(matches!(err, SolverError::GridTooManyBytes { .. }));
-    insta::assert_snapshot!(err.to_string(), @"the belief-grid MDP at resolution 1000 (1001 vertices) needs at least 100100 bytes, more than the memory limit of 10000 bytes (lower the resolution or raise the limit)");
+    insta::assert_snapshot!(err.to_string(), @"the belief-grid MDP at resolution 1000 (1001 vertices) needs at least 116136 bytes, more than the memory limit of 10000 bytes (lower the resolution or raise the limit)");
     // Above the estimate but below what building needs: refused while building.
     let err = attempt(
         &model,
         1000,
-        &Budget::unlimited().with_memory_limit(101_000),
+        &Budget::unlimited().with_memory_limit(117_000),
     )
     .unwrap_err();
-    insta::assert_snapshot!(err.to_string(), @"the belief-grid MDP at resolution 1000 (1001 vertices) needs at least 120960 bytes, more than the memory limit of 101000 bytes (lower the resolution or raise the limit)");
+    insta::assert_snapshot!(err.to_string(), @"the belief-grid MDP at resolution 1000 (1001 vertices) needs at least 120960 bytes, more than the memory limit of 117000 bytes (lower the resolution or raise the limit)");
 }
 
 #[test]
