@@ -42,7 +42,9 @@ pub use policy::{
 };
 pub use read::read_bounded;
 pub use solving::{check_values, policy_file, report_json, solve_model, target_kind};
-pub use source::{Enumerate, Model, load_model, load_scenario, model_file, model_from_text};
+pub use source::{
+    Enumerate, Model, load_model, load_scenario, model_file, model_from_text, model_from_text_as,
+};
 pub use tandem_solvers::Spelling;
 pub use traces::read_traces;
 

@@ -288,6 +288,18 @@ fn load_model_spelled(spec: Option<&str>, limits: &Limits, enumerate: Enumerate)
 /// A model from the text of its file (`kind` is `scenario`, `pomdp` or `pomdpx`), named
 /// `label`: what a pickled model or a model given as text is rebuilt from.
 pub fn model_from_text(kind: &str, text: &str, label: &str, limits: &Limits) -> Result<Model> {
+    model_from_text_as(kind, text, label, limits, Enumerate::Always)
+}
+
+/// [`model_from_text`], enumerating a scenario as `enumerate` says: what a pickled robot
+/// of a scenario too large to enumerate (kept as its generative model) is rebuilt from.
+pub fn model_from_text_as(
+    kind: &str,
+    text: &str,
+    label: &str,
+    limits: &Limits,
+    enumerate: Enumerate,
+) -> Result<Model> {
     let format = match kind {
         "scenario" | "toml" => Format::Toml,
         "pomdp" => Format::Pomdp,
@@ -313,7 +325,7 @@ pub fn model_from_text(kind: &str, text: &str, label: &str, limits: &Limits) -> 
         text.as_bytes(),
         format,
         limits,
-        Enumerate::Always,
+        enumerate,
     )
     .map_err(|e| e.respelled(limits.spelling))
 }

@@ -7,10 +7,12 @@
 
 mod arrays;
 mod belief;
+mod env;
 mod error;
 mod load;
 mod model;
 mod policy;
+mod robot;
 mod run;
 mod simulate;
 mod solve;
@@ -51,10 +53,16 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<solve::Report>()?;
     m.add_class::<simulate::Metric>()?;
     m.add_class::<simulate::Simulation>()?;
+    m.add_class::<robot::Robot>()?;
+    m.add_class::<robot::Cancel>()?;
+    m.add_class::<env::Env>()?;
     m.add_function(wrap_pyfunction!(model::load_model, m)?)?;
     m.add_function(wrap_pyfunction!(model::_restore_model, m)?)?;
     m.add_function(wrap_pyfunction!(policy::_restore_policy, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate_py, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::_restore_robot, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::_stat, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::_read_text, m)?)?;
     m.add_function(wrap_pyfunction!(solve::solve, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(scenario, m)?)?;

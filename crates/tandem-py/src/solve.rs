@@ -144,7 +144,7 @@ fn max_of<T: TryFrom<i128>>() -> i128 {
 }
 
 /// A string keyword argument parsed by `parse` (the catalog's readers).
-fn text<T>(
+pub(crate) fn text<T>(
     arg: Option<&Bound<'_, PyAny>>,
     parse: impl Fn(&str) -> Result<T, SettingsError>,
 ) -> PyResult<Option<T>> {
@@ -156,13 +156,13 @@ fn text<T>(
 }
 
 /// A settings error in Python's spelling.
-fn settings_error(e: SettingsError) -> PyErr {
+pub(crate) fn settings_error(e: SettingsError) -> PyErr {
     error(e.message(Spelling::Keyword))
 }
 
 /// A gap target: a number at least 0, or a string: a number, or a percentage of the lower
 /// bound as "1%".
-fn target_gap(arg: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Target>> {
+pub(crate) fn target_gap(arg: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Target>> {
     let Some(arg) = arg else {
         return Ok(None);
     };

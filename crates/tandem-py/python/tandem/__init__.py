@@ -16,7 +16,14 @@ solve it with any of tandem's solvers, and simulate the policy with the same num
 Every error is a ``tandem.Error`` carrying the command line's message (and ``file``,
 ``line``, ``column`` where the problem is in a file). Models, beliefs and policies pickle
 through tandem's own file formats, so ``multiprocessing``, Ray or Dask can ship them.
+
+Two submodules bring in the Python research stack (each imports its dependencies only when
+imported): ``tandem.env``, Gymnasium and PettingZoo environments of the mission, and
+``tandem.sweep``, sweeps of scenarios x robots x humans x seeds run locally, on Dask or on
+Ray, with their results as Arrow tables and Parquet datasets.
 """
+
+import sys as _sys
 
 from ._tandem import (
     CSR,
@@ -27,10 +34,12 @@ from ._tandem import (
     Model,
     Policy,
     Report,
+    Robot,
     Simulation,
     __version__,
     _restore_model,
     _restore_policy,
+    _restore_robot,
     load,
     scenario,
     scenarios,
@@ -47,6 +56,7 @@ __all__ = [
     "Model",
     "Policy",
     "Report",
+    "Robot",
     "Simulation",
     "__version__",
     "load",
@@ -55,3 +65,8 @@ __all__ = [
     "simulate",
     "solve",
 ]
+
+# Gymnasium 1.x loads no entry points: register `tandem/Arrange-v0` now if Gymnasium is
+# already imported (importing tandem.env registers it otherwise), without importing it.
+if "gymnasium" in _sys.modules:
+    from . import env as _env  # noqa: F401
