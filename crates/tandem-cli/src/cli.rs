@@ -160,6 +160,38 @@ pub enum Command {
     /// Fit human types to recorded episodes (`simulate --traces`) and write them as a
     /// scenario's `[[human_types]]`.
     Fit(crate::commands::FitArgs),
+    /// Run a sweep file (scenarios x robots x humans x seeds) and print its summary; with
+    /// -o, one row per episode in a Parquet dataset, resumed on a rerun. It runs in the
+    /// Python package (`python3 -m tandem.sweep`, or TANDEM_PYTHON's interpreter), which
+    /// must be installed with pyarrow.
+    Sweep(SweepArgs),
+}
+
+/// `tandem sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The sweep file (TOML: scenarios, robots, humans, episodes, seeds; see
+    /// docs/python-stack.md).
+    pub file: PathBuf,
+    /// The dataset's directory, partitioned by scenario (resumed if it holds part of the
+    /// sweep).
+    #[arg(short, long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+    /// Threads on this machine [default: every core].
+    #[arg(long, value_name = "N", conflicts_with_all = ["dask", "ray"])]
+    pub workers: Option<u32>,
+    /// Run on the Dask scheduler at this address.
+    #[arg(long, value_name = "ADDRESS", conflicts_with = "ray")]
+    pub dask: Option<String>,
+    /// Run on Ray (RAY_ADDRESS's cluster, or a local Ray).
+    #[arg(long)]
+    pub ray: bool,
+    /// The most memory a model or a solve may take, e.g. 500M or 16G.
+    #[arg(long, value_name = "SIZE", value_parser = parse_bytes, default_value = "8G")]
+    pub max_memory: u64,
+    /// Print the summary as JSON lines (one per scenario, robot, human, seed and metric).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Flags shared by the commands that build a model.

@@ -27,6 +27,20 @@ def shared_pomdp_dir():
     pytest.skip(message)
 
 
+def require(module):
+    """Imports an optional dependency of a test module (Gymnasium, PettingZoo, pyarrow, Dask,
+    Ray); missing, it skips the module, except under CI, where it fails: CI installs them
+    all, so that nothing is skipped there."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as e:
+        if os.environ.get("CI"):
+            pytest.fail(f"CI is set but {module} is not installed: {e}", pytrace=False)
+        pytest.skip(f"{module} is not installed", allow_module_level=True)
+
+
 @pytest.fixture
 def shared():
     return shared_pomdp_dir()

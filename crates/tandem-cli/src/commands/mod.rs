@@ -11,6 +11,7 @@ mod run;
 mod scenarios;
 mod simulate;
 mod solve;
+mod sweep;
 mod watch;
 
 use std::io::Write;
@@ -50,6 +51,7 @@ pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
         Command::Export(args) => export::export(args, interrupt),
         Command::ExportPolicy(args) => export::export_policy(args, interrupt),
         Command::Fit(args) => fit::fit(args, interrupt),
+        Command::Sweep(args) => sweep::sweep(args),
     }
 }
 
