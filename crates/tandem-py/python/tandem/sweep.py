@@ -29,6 +29,7 @@ import concurrent.futures
 import hashlib
 import json
 import os
+import pickle
 import sys
 import time
 import urllib.parse
@@ -303,6 +304,13 @@ def _run_task(robot, human, seed, start, count, horizon, cancel=None):
     )
 
 
+def _run_pickled(blob, human, seed, start, count, horizon):
+    """A task given its robot as a pickle (made once in the driver, so that a task carries
+    it whole: the cluster can always run it again, wherever; a process unpickles a robot it
+    has seen without rebuilding it)."""
+    return _run_task(pickle.loads(blob), human, seed, start, count, horizon)
+
+
 def _task_table(task, columns, robot):
     pa = _pyarrow()
     n = len(columns["episode"])
@@ -339,15 +347,17 @@ def _check_output(out, inputs):
     """Refuses an output that is not a directory or that is one of the sweep's inputs; makes
     the directory if it is new."""
     if out.exists() or out.is_symlink():
-        if not out.is_dir():
-            raise Error(f"{out}: the output of a sweep is a directory, and this is not one")
         for f in inputs:
             try:
                 if os.path.samefile(out, f):
                     raise Error(f"{out} is one of the sweep's inputs: choose another output")
             except FileNotFoundError:
                 pass
-        if not os.access(out, os.W_OK | os.X_OK):
+        if not out.is_dir():
+            raise Error(f"{out}: the output of a sweep is a directory, and this is not one")
+        # The mode's write bits, not access(2): root may write anywhere, but a directory the
+        # user made read-only is not one to add files to.
+        if not os.stat(out).st_mode & 0o222 or not os.access(out, os.W_OK | os.X_OK):
             raise Error(f"{out}: permission denied (the dataset's directory is not writable)")
     else:
         try:
@@ -429,9 +439,10 @@ class _Futures:
         self.executor = executor
 
     def run(self, sweep, tasks):
+        blobs = _blobs(sweep, tasks)
         futures = {
             self.executor.submit(
-                _run_task, sweep.robot(t.scenario, t.robot), t.human, t.seed, t.start, t.count,
+                _run_pickled, blobs[(t.scenario, t.robot)], t.human, t.seed, t.start, t.count,
                 t.horizon,
             ): t
             for t in tasks
@@ -449,8 +460,9 @@ class _Futures:
 
 
 class _Dask:
-    """A Dask ``distributed.Client``: each robot scattered to every worker once; a task whose
-    worker dies is run again by the scheduler."""
+    """A Dask ``distributed.Client``: each task carries its robot's pickle, so that a task
+    whose worker dies is run again elsewhere by the scheduler (scattered data would die
+    with its worker)."""
 
     def __init__(self, client):
         self.client = client
@@ -458,22 +470,17 @@ class _Dask:
     def run(self, sweep, tasks):
         import distributed
 
-        robots = {}
+        blobs = _blobs(sweep, tasks)
         futures = {}
         for t in tasks:
-            key = (t.scenario, t.robot)
-            if key not in robots:
-                robots[key] = self.client.scatter(
-                    sweep.robot(t.scenario, t.robot), broadcast=True, hash=False
-                )
             f = self.client.submit(
-                _run_task, robots[key], t.human, t.seed, t.start, t.count, t.horizon,
-                key=f"tandem-{_partition(t)}-{t.id}",
+                _run_pickled, blobs[(t.scenario, t.robot)], t.human, t.seed, t.start, t.count,
+                t.horizon, key=f"tandem-{_partition(t)}-{t.id}", retries=3,
             )
             futures[f] = t
         try:
-            for f in distributed.as_completed(futures):
-                yield futures[f], f.result()
+            for f in distributed.as_completed(list(futures)):
+                yield futures.pop(f), f.result()
         except BaseException:
             self.client.cancel(list(futures))
             raise
@@ -523,11 +530,12 @@ class _Pool:
         self.pool = pool
 
     def run(self, sweep, tasks):
+        blobs = _blobs(sweep, tasks)
         pending = [
             (
                 self.pool.apply_async(
-                    _run_task,
-                    (sweep.robot(t.scenario, t.robot), t.human, t.seed, t.start, t.count, t.horizon),
+                    _run_pickled,
+                    (blobs[(t.scenario, t.robot)], t.human, t.seed, t.start, t.count, t.horizon),
                 ),
                 t,
             )
@@ -546,6 +554,16 @@ class _Pool:
 
     def close(self):
         pass
+
+
+def _blobs(sweep, tasks):
+    """Each robot of the tasks, pickled once."""
+    out = {}
+    for t in tasks:
+        key = (t.scenario, t.robot)
+        if key not in out:
+            out[key] = pickle.dumps(sweep.robot(t.scenario, t.robot))
+    return out
 
 
 def _backend(executor):
@@ -636,7 +654,10 @@ def main(argv=None):
     parser = _parser()
     args = parser.parse_args(argv)
     try:
-        sweep = Sweep.from_toml(args.file, max_memory=args.max_memory)
+        memory = args.max_memory
+        if memory is not None and memory.isdigit():
+            memory = int(memory)
+        sweep = Sweep.from_toml(args.file, max_memory=memory)
         executor = args.workers
         client = None
         if args.dask:
