@@ -25,7 +25,9 @@ pub fn sweep(args: SweepArgs) -> Result<ExitCode> {
     if !probe.status.success() {
         let stderr = String::from_utf8_lossy(&probe.stderr);
         let why = stderr.lines().rfind(|l| !l.trim().is_empty()).unwrap_or("");
-        return Err(anyhow!("{shown} cannot import tandem.sweep ({why}); {INSTALL}"));
+        return Err(anyhow!(
+            "{shown} cannot import tandem.sweep ({why}); {INSTALL}"
+        ));
     }
     let mut command = Command::new(&python);
     command.args(["-m", "tandem.sweep"]).arg(&args.file);

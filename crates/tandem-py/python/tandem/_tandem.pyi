@@ -366,3 +366,52 @@ class Simulation:
     """Each finished episode's metrics, and its ``index``."""
     def to_dict(self) -> Dict[str, Any]:
         """As ``tandem simulate --json`` writes it (without the policy's file name)."""
+
+class Robot:
+    """A robot of a scenario (a policy of any of tandem's solvers, an online planner with
+    its settings, or the greedy baseline) with the scenario it acts in: the unit a sweep
+    ships to its workers, and the robot or partner of ``tandem.env``'s environments."""
+
+    def __init__(
+        self,
+        scenario: Union[_Path, Model],
+        robot: str = "qmdp",
+        *,
+        name: Optional[str] = None,
+        max_memory: Optional[Union[int, str]] = None,
+        **settings: Any,
+    ) -> None:
+        """Solves ``robot`` ("greedy", or a solver of ``solve``, with ``solve``'s keyword
+        settings) for ``scenario`` now; a scenario by name is enumerated if it fits
+        ``max_memory``, else kept as its generative model."""
+    @staticmethod
+    def from_policy(policy: Policy, *, name: Optional[str] = None) -> Robot:
+        """The robot that acts with ``policy``."""
+    @property
+    def name(self) -> str:
+        """Its name in tables: the solver and the settings given."""
+    @property
+    def solver(self) -> str:
+        """The solver ("greedy" for the baseline)."""
+    @property
+    def scenario(self) -> str:
+        """The scenario's name (or file)."""
+    @property
+    def enumerated(self) -> bool:
+        """Whether the scenario was enumerated (False: the generative model)."""
+    @property
+    def horizon(self) -> int:
+        """The scenario's horizon."""
+    def episodes(
+        self,
+        human: str,
+        *,
+        seed: int = 0,
+        start: int = 0,
+        count: int = 1,
+        horizon: Optional[int] = None,
+        cancel: Optional[object] = None,
+    ) -> Dict[str, npt.NDArray[Any]]:
+        """Episodes ``start`` .. ``start + count`` of seed ``seed`` against ``human``, each
+        exactly as ``tandem simulate`` runs it: each metric as a numpy array, with
+        ``episode``."""
