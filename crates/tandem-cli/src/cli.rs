@@ -160,10 +160,11 @@ pub enum Command {
     /// Fit human types to recorded episodes (`simulate --traces`) and write them as a
     /// scenario's `[[human_types]]`.
     Fit(crate::commands::FitArgs),
-    /// Run a sweep file (scenarios x robots x humans x seeds) and print its summary; with
-    /// -o, one row per episode in a Parquet dataset, resumed on a rerun. It runs in the
-    /// Python package (`python3 -m tandem.sweep`, or TANDEM_PYTHON's interpreter), which
-    /// must be installed with pyarrow.
+    /// Run a sweep file (scenarios x robots x humans x seeds) and print its summary.
+    ///
+    /// With -o, one row per episode goes to a Parquet dataset there, partitioned by
+    /// scenario and resumed on a rerun. The sweep runs in the Python package (`python3 -m
+    /// tandem.sweep`, or TANDEM_PYTHON's interpreter), which must be installed with pyarrow.
     Sweep(SweepArgs),
 }
 
@@ -178,7 +179,7 @@ pub struct SweepArgs {
     #[arg(short, long, value_name = "DIR")]
     pub output: Option<PathBuf>,
     /// Threads on this machine [default: every core].
-    #[arg(long, value_name = "N", conflicts_with_all = ["dask", "ray"])]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=256), conflicts_with_all = ["dask", "ray"])]
     pub workers: Option<u32>,
     /// Run on the Dask scheduler at this address.
     #[arg(long, value_name = "ADDRESS", conflicts_with = "ray")]

@@ -776,17 +776,11 @@ fn rgb(d: &Domain, view: &DomainView) -> Vec<u8> {
             );
         }
     }
-    let agents: [([u16; 2], Option<usize>, [u8; 3], bool); 2] = [
-        (view.robot, view.robot_load, [40, 90, 200], true),
-        (view.human, view.human_load, [200, 50, 50], false),
-    ];
-    for (cell, load, colour, is_robot) in agents {
-        let (cx, cy) = (usize::from(cell[0]), usize::from(cell[1]));
-        if is_robot {
-            paint(cx, cy, colour, &square);
-        } else {
-            paint(cx, cy, colour, &disc);
-        }
+    let robot = (usize::from(view.robot[0]), usize::from(view.robot[1]));
+    paint(robot.0, robot.1, [40, 90, 200], &square);
+    let human = (usize::from(view.human[0]), usize::from(view.human[1]));
+    paint(human.0, human.1, [200, 50, 50], &disc);
+    for ((cx, cy), load) in [(robot, view.robot_load), (human, view.human_load)] {
         if let Some(i) = load {
             paint(cx, cy, object_colour(i), &diamond(half / 2));
         }

@@ -30,7 +30,9 @@ use crate::policy::{Acting, Policy};
 use crate::run::interruptible;
 use crate::solve::{settings_error, target_gap, text, whole};
 
-/// What decides the robot's actions.
+/// What decides the robot's actions. One per robot, behind an `Arc`, so the variants' sizes
+/// do not matter.
+#[allow(clippy::large_enum_variant)]
 pub(crate) enum Brain {
     /// A policy of tandem's solvers (`spec` is `None` for SARSOP's vectors).
     Solved {

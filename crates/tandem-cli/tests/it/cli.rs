@@ -853,6 +853,7 @@ fn help_of_every_subcommand() {
         "watch",
         "export",
         "fit",
+        "sweep",
     ] {
         all.push_str(&format!("\n===== tandem {sub} --help\n"));
         all.push_str(&ok(&[sub, "--help"]));

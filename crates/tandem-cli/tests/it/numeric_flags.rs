@@ -115,6 +115,9 @@ fn base(sub: &str, flag: &str, solver: &str) -> Vec<String> {
             "out-sarsop.policy",
         ],
         "fit" => vec!["fit", "paper", "paper.jsonl", "-o", "fitted.toml"],
+        // Every numeric value of `sweep` is checked by clap before the sweep (in the Python
+        // package) starts, so the file is never read.
+        "sweep" => vec!["sweep", "sweep.toml"],
         other => panic!("`{other}` has numeric flags: give it a base command line here"),
     };
     let bounds: &[(&str, &str)] = match sub {

@@ -479,8 +479,9 @@ class _Dask:
             )
             futures[f] = t
         try:
-            for f in distributed.as_completed(list(futures)):
-                yield futures.pop(f), f.result()
+            # Results come in batches (a `result()` per future is a round trip each).
+            for f, columns in distributed.as_completed(list(futures), with_results=True):
+                yield futures.pop(f), columns
         except BaseException:
             self.client.cancel(list(futures))
             raise
