@@ -9,7 +9,9 @@ installed):
   (the environment itself; target at least 200,000/s) and through ``gymnasium.make``
   (with Gymnasium's checking wrappers);
 - a sweep's speed-up from 1 to 2 workers (target at least 1.8x), on local threads and on a
-  Dask LocalCluster of 1 and 2 worker processes;
+  Dask LocalCluster of 1 and 2 worker processes: tasks of online planning (tenths of a
+  second each), and tasks of QMDP's episodes (a tenth of a millisecond each), where the
+  overhead shows;
 - the per-task overhead of a sweep: the same episodes as tasks of one episode each, against
   one ``Robot.episodes`` call that runs them all.
 
@@ -61,13 +63,12 @@ def timed(run):
     return time.perf_counter() - start
 
 
-def sweep_figures(episodes, repeat):
-    sweep = Sweep(["paper"], ["qmdp"], ["random"], episodes=episodes, chunk=25)
-    sweep.robot("paper", "qmdp")  # solved once, outside the timings
+def speedup(sweep, label, repeat):
+    sweep.robot(sweep.scenarios[0], sweep._robot_names[0])  # solved once, outside the timings
     one = min(timed(lambda: sweep.run(1)) for _ in range(repeat))
     two = min(timed(lambda: sweep.run(2)) for _ in range(repeat))
-    print(f"sweep of {episodes} episodes (paper, qmdp, random; {len(sweep.tasks())} tasks) on "
-          f"threads: 1 worker {one:.2f} s, 2 workers {two:.2f} s: {one / two:.2f}x (target 1.8x)")
+    print(f"sweep {label} ({len(sweep.tasks())} tasks) on threads: 1 worker {one:.2f} s, "
+          f"2 workers {two:.2f} s: {one / two:.2f}x (target 1.8x)")
     import distributed
 
     times = {}
@@ -75,10 +76,20 @@ def sweep_figures(episodes, repeat):
         with distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                       dashboard_address=None) as cluster, \
                 distributed.Client(cluster) as client:
-            sweep.run(client)  # warm: each worker rebuilds the robot once
+            sweep.run(client)  # warm: each worker unpickles the robot once
             times[n] = min(timed(lambda: sweep.run(client)) for _ in range(repeat))
-    print(f"  on Dask processes: 1 worker {times[1]:.2f} s, 2 workers {times[2]:.2f} s: "
+    print(f"  on Dask worker processes: 1 worker {times[1]:.2f} s, 2 workers {times[2]:.2f} s: "
           f"{times[1] / times[2]:.2f}x")
+
+
+def sweep_figures(episodes, repeat):
+    # Tasks of real work (online planning, a few tenths of a second each), then tasks of
+    # almost none (QMDP's episodes take 0.1 ms), where the per-task overhead shows.
+    online = {"solver": "online", "simulations": 200}
+    speedup(Sweep(["paper"], [online], ["random"], episodes=40, chunk=2),
+            "of 40 episodes of online(simulations=200) on paper against random", repeat)
+    speedup(Sweep(["paper"], ["qmdp"], ["random"], episodes=episodes, chunk=25),
+            f"of {episodes} episodes of qmdp on paper against random", repeat)
 
 
 def overhead_figures(tasks, repeat):

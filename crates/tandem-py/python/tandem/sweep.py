@@ -460,9 +460,11 @@ class _Futures:
 
 
 class _Dask:
-    """A Dask ``distributed.Client``: each task carries its robot's pickle, so that a task
-    whose worker dies is run again elsewhere by the scheduler (scattered data would die
-    with its worker)."""
+    """A Dask ``distributed.Client``: each robot's pickle goes to the cluster once, as a task
+    that unpickles it, which every task of the robot depends on; the robot then moves
+    between workers as data, and if the workers that hold it die the scheduler runs that
+    task again from its pickle (scattered data would die with its worker), and the tasks
+    lost with a worker too."""
 
     def __init__(self, client):
         self.client = client
@@ -470,12 +472,18 @@ class _Dask:
     def run(self, sweep, tasks):
         import distributed
 
-        blobs = _blobs(sweep, tasks)
+        robots = {}
         futures = {}
         for t in tasks:
+            key = (t.scenario, t.robot)
+            if key not in robots:
+                blob = pickle.dumps(sweep.robot(t.scenario, t.robot))
+                robots[key] = self.client.submit(
+                    pickle.loads, blob, key=f"tandem-robot-{_partition(t)}-{t.id}", retries=3
+                )
             f = self.client.submit(
-                _run_pickled, blobs[(t.scenario, t.robot)], t.human, t.seed, t.start, t.count,
-                t.horizon, key=f"tandem-{_partition(t)}-{t.id}", retries=3,
+                _run_task, robots[key], t.human, t.seed, t.start, t.count, t.horizon,
+                key=f"tandem-{_partition(t)}-{t.id}", retries=3,
             )
             futures[f] = t
         try:
@@ -483,7 +491,7 @@ class _Dask:
             for f, columns in distributed.as_completed(list(futures), with_results=True):
                 yield futures.pop(f), columns
         except BaseException:
-            self.client.cancel(list(futures))
+            self.client.cancel(list(futures) + list(robots.values()))
             raise
 
     def close(self):
