@@ -468,8 +468,12 @@ impl Env {
         let sim = episode(&mut self.sim)?;
         let (t, view) = on!(&*sim, s => (s.t(), s.world().view()));
         let view = view.expect("a domain world has a view");
-        let mut marginal = vec![0.0f32; k + 1];
-        intention_marginal(sim, &self.model, k, &mut marginal);
+        let (belief, marginals) = on!(&*sim, s => {
+            let b = s.belief();
+            let names = s.world().hidden_names(b.observed());
+            let named: Vec<(String, f64)> = names.into_iter().zip(b.probs().iter().copied()).collect();
+            (named, s.world().marginals(b))
+        });
         let d = self.domain();
         let mut out = String::new();
         let _ = writeln!(out, "step {t} of at most {horizon}");
@@ -482,20 +486,27 @@ impl Env {
             load(view.robot_load),
             load(view.human_load)
         );
-        let _ = writeln!(
-            out,
-            "the robot's belief over the human's intention (the human's own: {}):",
-            view.human_intention
-        );
-        for (label, p) in marginal.iter().enumerate() {
-            let name = tandem_model::Intention::from_label(label, k).name();
-            let filled = ((f64::from(*p).clamp(0.0, 1.0) * 30.0).round() as usize).min(30);
-            let _ = writeln!(
-                out,
-                "  {name:<4}  {}{}  {p:.3}",
-                "#".repeat(filled),
-                ".".repeat(30 - filled)
-            );
+        match marginals {
+            Some(m) => {
+                let _ = writeln!(
+                    out,
+                    "the robot's belief over the human's intention and type (the human's own \
+                     intention: {}):",
+                    view.human_intention
+                );
+                out.push_str(&beside(
+                    &format!("  intention\n{}", bars(&m.intentions, 20)),
+                    &format!("  type\n{}", bars(&m.types, 20)),
+                ));
+            }
+            None => {
+                let _ = writeln!(
+                    out,
+                    "the robot's belief over the human's intention (the human's own: {}):",
+                    view.human_intention
+                );
+                out.push_str(&bars(&belief, 30));
+            }
         }
         match last {
             Some((a, o)) => {
@@ -708,6 +719,42 @@ fn grid_text(d: &Domain, view: &DomainView) -> String {
         out.push_str("|\n");
     }
     out.push_str(&rule);
+    out
+}
+
+/// Belief bars in `tandem watch`'s form: one line per value, its name, a bar of `width`
+/// characters and the probability.
+fn bars(values: &[(String, f64)], width: usize) -> String {
+    let name_width = values
+        .iter()
+        .map(|(n, _)| n.len())
+        .max()
+        .unwrap_or(0)
+        .max(4);
+    let mut out = String::new();
+    for (name, p) in values {
+        let filled = ((p.clamp(0.0, 1.0) * width as f64).round() as usize).min(width);
+        let _ = writeln!(
+            out,
+            "  {name:<name_width$}  {}{}  {p:.3}",
+            "#".repeat(filled),
+            ".".repeat(width - filled)
+        );
+    }
+    out
+}
+
+/// Two blocks of lines side by side, the left one padded to its widest line.
+fn beside(left: &str, right: &str) -> String {
+    let (l, r): (Vec<&str>, Vec<&str>) = (left.lines().collect(), right.lines().collect());
+    let width = l.iter().map(|s| s.chars().count()).max().unwrap_or(0);
+    let mut out = String::new();
+    for i in 0..l.len().max(r.len()) {
+        let a = l.get(i).copied().unwrap_or("");
+        let b = r.get(i).copied().unwrap_or("");
+        let line = format!("{a}{}    {b}", " ".repeat(width - a.chars().count()));
+        let _ = writeln!(out, "{}", line.trim_end());
+    }
     out
 }
 

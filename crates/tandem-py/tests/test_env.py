@@ -246,6 +246,34 @@ def test_frames():
     assert image[16, 2 * 32 + 16].tolist() == [200, 50, 50]
 
 
+@pytest.mark.parametrize("which", ["paper", "typed"])
+def test_the_ansi_frames_are_tandem_watchs(which, typed_path, cli, cli_solve):
+    # Frame t of `tandem watch` shows the state before step t, as the env's render() does
+    # after t steps; only the last line differs (watch: step t's actions; the env: the
+    # last step's, or the episode's end).
+    scenario = "paper" if which == "paper" else typed_path
+    model = tandem.load(scenario)
+    path, _ = cli_solve(scenario, "qmdp")
+    policy = tandem.Policy.load(str(path), model)
+    out = subprocess.run(
+        [cli, "watch", scenario, "--policy", str(path), "--human", "closest-first",
+         "--seed", "3", "--frames", "--horizon", "12"],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    frames = out.strip("\n").split("\n\n")
+    env = tandem.env.make(model, human="closest-first", horizon=12, render_mode="ansi")
+    env.reset(seed=3)
+    mine = [env.render()]
+    while True:
+        *_, terminated, truncated, _ = env.step(env.policy_action(policy))
+        mine.append(env.render())
+        if terminated or truncated:
+            break
+    assert len(mine) == len(frames)
+    for t, (frame, watched) in enumerate(zip(mine, frames)):
+        assert frame.splitlines()[:-1] == watched.splitlines()[:-1], t
+
+
 def test_the_human_as_the_learner_with_tandems_robot(paper, qmdp):
     # tandem's robot acts as the policy does when the learner drives both agents, asking
     # the policy for the robot's actions: the same episode, step for step.

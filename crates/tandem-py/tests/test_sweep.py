@@ -144,6 +144,52 @@ def test_the_same_table_on_two_threads_and_in_two_processes(sweep, local):
         assert sweep.run(pool).equals(local)
 
 
+def small_sweep():
+    return Sweep(["paper"], ["qmdp", "greedy"], ["random"], episodes=40, chunk=10)
+
+
+def test_the_same_table_on_pools_of_multiprocessing_and_of_ray_util(local_ray):
+    import multiprocessing
+
+    from ray.util.multiprocessing import Pool as RayPool
+
+    sweep = small_sweep()
+    reference = sweep.run(1)
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        assert sweep.run(pool).equals(reference)
+    with RayPool(processes=2) as pool:
+        assert sweep.run(pool).equals(reference)
+
+
+def test_ctrl_c_stops_tandem_sweep_keeping_the_finished_tasks(tmp_path):
+    (tmp_path / "long.toml").write_text(
+        'scenarios = ["paper"]\nrobots = [{solver = "online", simulations = 300}]\n'
+        'humans = ["random"]\nepisodes = 400\nchunk = 2\n'
+    )
+    out = tmp_path / "out"
+    run = subprocess.Popen(
+        [sys.executable, "-m", "tandem.sweep", str(tmp_path / "long.toml"), "-o", str(out),
+         "--workers", "2"],
+        stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+    )
+    try:
+        for line in run.stderr:
+            if line.startswith("task 2 of"):
+                break
+        run.send_signal(signal.SIGINT)
+        _, stderr = run.communicate(timeout=60)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.wait()
+    assert run.returncode == 130, stderr
+    assert "interrupted: the finished tasks are in the dataset" in stderr
+    done = len(list(out.rglob("*.parquet")))
+    assert 2 <= done < 200
+    assert not list(out.rglob(".*"))
+    assert len(Sweep.from_toml(tmp_path / "long.toml").missing(out)) == 200 - done
+
+
 def test_a_rerun_after_an_interruption_computes_only_what_is_missing(sweep, local, tmp_path):
     out = tmp_path / "results"
 
