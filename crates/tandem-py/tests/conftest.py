@@ -10,6 +10,20 @@ import pytest
 import tandem
 
 REPO = Path(__file__).resolve().parents[3]
+
+#: `paper` with two human types (a Boltzmann-rational one and closest-first): the hidden part
+#: is (type, intention).
+TYPED = tandem.scenario("paper").replace('name = "paper"', 'name = "paper-typed"') + """
+[[human_types]]
+name = "rational"
+prior = 0.5
+kind = "boltzmann"
+
+[[human_types]]
+name = "closest"
+prior = 0.5
+kind = "closest-first"
+"""
 DATA = Path(__file__).resolve().parent / "data"
 
 

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import require
+from conftest import TYPED, require
 
 gymnasium = require("gymnasium")
 pettingzoo = require("pettingzoo")
@@ -21,17 +21,6 @@ from conftest import run_cli  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
 
-TYPED = tandem.scenario("paper").replace('name = "paper"', 'name = "paper-typed"') + """
-[[human_types]]
-name = "rational"
-prior = 0.5
-kind = "boltzmann"
-
-[[human_types]]
-name = "closest"
-prior = 0.5
-kind = "closest-first"
-"""
 
 
 @pytest.fixture(scope="module")

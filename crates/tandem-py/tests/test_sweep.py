@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from conftest import require, run_cli
+from conftest import TYPED, require, run_cli
 
 pa = require("pyarrow")
 require("pyarrow.dataset")
@@ -22,17 +22,6 @@ ray = require("ray")
 import tandem  # noqa: E402
 from tandem.sweep import METRICS, Sweep, summary  # noqa: E402
 
-TYPED = tandem.scenario("paper").replace('name = "paper"', 'name = "paper-typed"') + """
-[[human_types]]
-name = "rational"
-prior = 0.5
-kind = "boltzmann"
-
-[[human_types]]
-name = "closest"
-prior = 0.5
-kind = "closest-first"
-"""
 
 SWEEP_FILE = """
 scenarios = ["paper", "typed.toml"]

@@ -87,7 +87,33 @@ def _box(core, size=None):
     )
 
 
-class ArrangeEnv(gymnasium.Env):
+class _Frames:
+    """What both environments share: frames, and a tandem policy's action."""
+
+    def render(self):
+        """The frame of the state now: text in ``tandem watch``'s characters ("ansi"), or an
+        RGB image ("rgb_array"); None without a render mode."""
+        if self.render_mode == "ansi":
+            return self._core.render_ansi()
+        if self.render_mode == "rgb_array":
+            return self._core.render_rgb()
+        return None
+
+    def policy_action(self, policy):
+        """The action ``policy`` (a ``tandem.Policy`` of the enumerated scenario, or a
+        ``tandem.Robot`` of it) takes at the robot's belief now, drawn from the episode's
+        robot stream as ``tandem simulate`` draws it: stepping with it reproduces
+        ``tandem simulate``'s episode."""
+        return self._core.policy_action(policy)
+
+    @property
+    def core(self):
+        """The native environment (its ``t``, ``seed``, ``episode``, ``horizon``,
+        ``enumerated``, ``last_actions()``)."""
+        return self._core
+
+
+class ArrangeEnv(_Frames, gymnasium.Env):
     """The mission for one learner. By default the learner is the robot and the human is
     tandem's (``human="closest-first"``, or random, model, fickle, fickle:P); with
     ``robot=`` (a ``tandem.Robot``, a ``tandem.Policy``, a solver's name, or a dict of a
@@ -138,22 +164,6 @@ class ArrangeEnv(gymnasium.Env):
         """One step with the learner's action (0 North, 1 South, 2 East, 3 West, 4 Wait)."""
         return self._core.step(action)
 
-    def render(self):
-        """The frame of the state now: text in ``tandem watch``'s characters ("ansi"), or an
-        RGB image ("rgb_array"); None without a render mode."""
-        if self.render_mode == "ansi":
-            return self._core.render_ansi()
-        if self.render_mode == "rgb_array":
-            return self._core.render_rgb()
-        return None
-
-    def policy_action(self, policy):
-        """The action ``policy`` (a ``tandem.Policy`` of the enumerated scenario, or a
-        ``tandem.Robot`` of it) takes at the robot's belief now, drawn from the episode's
-        robot stream as ``tandem simulate`` draws it: stepping with it reproduces
-        ``tandem simulate``'s episode."""
-        return self._core.policy_action(policy)
-
     def metrics(self):
         """The episode's metrics so far (``tandem.simulate``'s names)."""
         return self._core.metrics()
@@ -162,11 +172,6 @@ class ArrangeEnv(gymnasium.Env):
         """The events of the last step, by the design's names."""
         return self._core.events()
 
-    @property
-    def core(self):
-        """The native environment (its ``t``, ``seed``, ``episode``, ``horizon``,
-        ``enumerated``, ``last_actions()``)."""
-        return self._core
 
 
 try:
@@ -177,7 +182,7 @@ except ImportError:  # PettingZoo is optional: parallel_env says what to install
 
 if _ParallelEnv is not None:
 
-    class ParallelArrangeEnv(_ParallelEnv):
+    class ParallelArrangeEnv(_Frames, _ParallelEnv):
         """The mission for two agents, ``robot`` and ``human``, as PettingZoo's parallel
         API: each agent the learner's unless tandem plays it (``human="closest-first"``...
         for tandem's human; ``robot=`` a ``tandem.Robot``, a ``tandem.Policy``, a solver's
@@ -266,26 +271,9 @@ if _ParallelEnv is not None:
                 self.agents = []
             return observations, rewards, terminations, truncations, infos
 
-        def render(self):
-            """The frame of the state now, as ``ArrangeEnv.render``."""
-            if self.render_mode == "ansi":
-                return self._core.render_ansi()
-            if self.render_mode == "rgb_array":
-                return self._core.render_rgb()
-            return None
-
         def close(self):
             """Nothing to release."""
 
-        def policy_action(self, policy):
-            """As ``ArrangeEnv.policy_action``: the action ``policy`` takes at the robot's
-            belief now, from the episode's robot stream."""
-            return self._core.policy_action(policy)
-
-        @property
-        def core(self):
-            """The native environment."""
-            return self._core
 
 
 def make(scenario="paper", human=None, robot=None, **kwargs):
