@@ -24,6 +24,7 @@ use crate::error::error;
 use crate::load::max_bytes;
 use crate::policy::Policy;
 use crate::robot::{Robot, RobotCore, model_arg};
+use tandem_io::Enumerate;
 
 /// The world of an episode, as the robot tracks its belief: in the enumerated MOMDP, or
 /// through the generative model.
@@ -264,9 +265,12 @@ impl Env {
     /// with `robot`, whose scenario it is): `human` is tandem's human (None: the learner
     /// plays it), `robot` a `tandem.Robot` (None: the learner plays it); `belief` adds the
     /// robot's belief over the intentions to the observation; `horizon` defaults to the
-    /// scenario's. A scenario given by name is enumerated if it fits `max_memory`.
+    /// scenario's. A scenario given by name is enumerated if it fits `max_memory` (always
+    /// with `enumerate=True`, never with `enumerate=False`: the belief is then tracked
+    /// through the generative model, which builds nothing).
     #[new]
-    #[pyo3(signature = (scenario = None, *, human = None, robot = None, belief = false, horizon = None, max_memory = None))]
+    #[pyo3(signature = (scenario = None, *, human = None, robot = None, belief = false, horizon = None, max_memory = None, enumerate = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scenario: Option<&Bound<'_, PyAny>>,
@@ -275,6 +279,7 @@ impl Env {
         belief: bool,
         horizon: Option<u32>,
         max_memory: Option<&Bound<'_, PyAny>>,
+        enumerate: Option<bool>,
     ) -> PyResult<Env> {
         let limit = max_bytes(max_memory)?;
         let human = match human {
@@ -288,7 +293,7 @@ impl Env {
         let (model, generative) = match (&robot, scenario) {
             (Some(core), scenario) => {
                 if let Some(s) = scenario {
-                    let given = model_arg(py, s, limit, core.generative.is_some())?;
+                    let given = model_arg(py, s, limit, Enumerate::Never)?;
                     if given.scenario() != core.model.scenario() {
                         return Err(error(format!(
                             "the robot acts in {}, not in {}",
@@ -300,7 +305,12 @@ impl Env {
                 (core.model.clone(), core.generative.clone())
             }
             (None, Some(s)) => {
-                let model = model_arg(py, s, limit, false)?;
+                let enumerate = match enumerate {
+                    None => Enumerate::IfItFits,
+                    Some(true) => Enumerate::Always,
+                    Some(false) => Enumerate::Never,
+                };
+                let model = model_arg(py, s, limit, enumerate)?;
                 if !model.is_scenario() {
                     return Err(error(format!(
                         "{} is a plain POMDP: an environment is a scenario of the mission",

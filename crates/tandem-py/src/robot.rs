@@ -443,7 +443,12 @@ impl Robot {
             None => name_of(robot, settings)?,
         };
         let (settings, time_limit) = settings_of(settings)?;
-        let model = model_arg(py, scenario, limit, robot == "greedy")?;
+        let enumerate = if robot == "greedy" {
+            Enumerate::Never
+        } else {
+            Enumerate::IfItFits
+        };
+        let model = model_arg(py, scenario, limit, enumerate)?;
         let core = solve_robot(py, model, robot, name, &settings, time_limit, limit)?;
         Ok(Robot {
             core: Arc::new(core),
@@ -617,14 +622,14 @@ impl Robot {
     }
 }
 
-/// The scenario of a robot: a `tandem.Model`, or a name or path loaded as every front end
-/// loads it (never enumerated for the greedy robot, as `--baseline greedy`; otherwise if it
-/// fits the limit).
+/// The scenario of a robot or an environment: a `tandem.Model`, or a name or path loaded as
+/// every front end loads it, enumerated as `enumerate` says (never for the greedy robot, as
+/// `--baseline greedy`; otherwise if it fits the limit).
 pub(crate) fn model_arg(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     limit: u64,
-    greedy: bool,
+    enumerate: Enumerate,
 ) -> PyResult<tandem_io::Model> {
     if let Ok(m) = scenario.cast::<Model>() {
         return Ok(m.get().io_model());
@@ -639,11 +644,6 @@ pub(crate) fn model_arg(
         ))
     })?;
     let spec = spec.to_string_lossy().into_owned();
-    let enumerate = if greedy {
-        Enumerate::Never
-    } else {
-        Enumerate::IfItFits
-    };
     load::interruptibly(py, limit, &spec, |l| {
         tandem_io::load_model(Some(&spec), l, enumerate).map_err(Failure::from)
     })

@@ -157,6 +157,25 @@ def test_an_online_robot_on_a_scenario_never_enumerated_matches_the_command_line
     assert sum(columns["discounted_return"].tolist()) / 2 == out["metrics"]["discounted_return"]["mean"]
 
 
+def test_enumerate_false_tracks_the_belief_without_building_the_model():
+    # The same episodes, the belief computed by the generative model instead of the MOMDP.
+    built = tandem.env.make("paper", human="fickle", belief=True)
+    never = tandem.env.make("paper", human="fickle", belief=True, enumerate=False)
+    assert built.core.enumerated and not never.core.enumerated
+    a, _ = built.reset(seed=2)
+    b, _ = never.reset(seed=2)
+    for action in np.random.default_rng(1).integers(0, 5, size=60):
+        assert a[:9].tolist() == b[:9].tolist()
+        assert a[9:] == pytest.approx(b[9:], abs=1e-6)
+        a, ra, te, tr, _ = built.step(action)
+        b, rb, *_ = never.step(action)
+        assert ra == rb
+        if te or tr:
+            break
+    with pytest.raises(tandem.Error, match="act with a tandem.Robot"):
+        never.policy_action(tandem.solve(tandem.load("paper"), "qmdp"))
+
+
 def test_reset_walks_the_batch_and_options_pick_an_episode(paper, qmdp):
     env = tandem.env.make(paper, human="random")
     _, info = env.reset(seed=5)

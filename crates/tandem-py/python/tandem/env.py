@@ -66,8 +66,10 @@ def _check_render_mode(render_mode):
     return render_mode
 
 
-def _core(scenario, human, robot, belief, horizon, max_memory):
+def _core(scenario, human, robot, belief, horizon, max_memory, enumerate):
     robot = robot_of(scenario, robot, max_memory=max_memory)
+    if robot is not None and enumerate is not None:
+        raise Error("enumerate= applies to the learner's robot: tandem's robot decides it")
     return _tandem._Env(
         None if robot is not None else scenario,
         human=human,
@@ -75,6 +77,7 @@ def _core(scenario, human, robot, belief, horizon, max_memory):
         belief=belief,
         horizon=horizon,
         max_memory=max_memory,
+        enumerate=enumerate,
     )
 
 
@@ -121,7 +124,9 @@ class ArrangeEnv(_Frames, gymnasium.Env):
     partner. ``belief=True`` adds the robot's belief over the intentions to the
     observation; ``horizon`` defaults to the scenario's; a scenario given by name is
     enumerated if it fits ``max_memory`` and otherwise tracked through its generative
-    model (``grid-10-k8`` and larger)."""
+    model (``grid-10-k8`` and larger); ``enumerate=False`` never builds it (the learner
+    needs no model: only ``policy_action`` with a ``tandem.Policy`` does), ``True``
+    always."""
 
     metadata = {"render_modes": list(_RENDER_MODES), "render_fps": 4}
 
@@ -135,6 +140,7 @@ class ArrangeEnv(_Frames, gymnasium.Env):
         horizon=None,
         render_mode=None,
         max_memory=None,
+        enumerate=None,
     ):
         if human is not None and robot is not None:
             raise Error(
@@ -144,7 +150,7 @@ class ArrangeEnv(_Frames, gymnasium.Env):
         if human is None and robot is None:
             human = "closest-first"
         self.render_mode = _check_render_mode(render_mode)
-        self._core = _core(scenario, human, robot, belief, horizon, max_memory)
+        self._core = _core(scenario, human, robot, belief, horizon, max_memory, enumerate)
         #: Which agent the learner plays: "robot" or "human".
         self.agent = "robot" if robot is None else "human"
         self.observation_space = _box(self._core)
@@ -207,11 +213,12 @@ if _ParallelEnv is not None:
             horizon=None,
             render_mode=None,
             max_memory=None,
+            enumerate=None,
         ):
             if human is not None and robot is not None:
                 raise Error("tandem plays both agents: leave human= or robot= to the learner")
             self.render_mode = _check_render_mode(render_mode)
-            self._core = _core(scenario, human, robot, belief, horizon, max_memory)
+            self._core = _core(scenario, human, robot, belief, horizon, max_memory, enumerate)
             self.possible_agents = [
                 a for a, tandems in (("robot", robot), ("human", human)) if tandems is None
             ]
