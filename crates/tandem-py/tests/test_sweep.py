@@ -255,6 +255,10 @@ def test_bad_sweeps_are_tandem_errors(tmp_path):
         Sweep(["paper"], [{"solver": "online", "simulatons": 3}], ["random"], episodes=1).run()
     with pytest.raises(tandem.Error, match="human="):
         Sweep(["paper"], ["greedy"], ["nobody"], episodes=1).run()
+    robot = tandem.Robot("paper", "greedy")
+    with pytest.raises(tandem.Error, match="acts in paper only"):
+        Sweep(["paper", "grid-3"], [robot], ["random"])
+    assert Sweep(["paper"], [robot], ["random"], episodes=2).run(1).num_rows == 2
 
 
 def test_tandem_sweep_runs_a_sweep_file(cli, tmp_path):

@@ -38,7 +38,7 @@ from pathlib import Path
 
 from . import _tandem
 from ._robots import robot_name, robot_of
-from ._tandem import Error, Robot
+from ._tandem import Error, Policy, Robot
 
 __all__ = ["Sweep", "Task", "METRICS", "summary", "main"]
 
@@ -152,6 +152,14 @@ class Sweep:
                 raise Error(f"the sweep lists the {what} {twice[0]} twice (give it a name)")
         if len(set(self.seeds)) != len(self.seeds):
             raise Error("the sweep lists a seed twice")
+        for r in self.robots:
+            if isinstance(r, (Robot, Policy)):
+                own = r.scenario if isinstance(r, Robot) else r.model.name
+                if self.scenarios != [own]:
+                    raise Error(
+                        f"the robot {robot_name(r)} acts in {own} only: a sweep of other "
+                        "scenarios names its robots by solver (a name, or a dict of settings)"
+                    )
         self._robot_names = names
         self._solved = {}
 
