@@ -10,6 +10,20 @@ import pytest
 import tandem
 
 REPO = Path(__file__).resolve().parents[3]
+
+#: `paper` with two human types (a Boltzmann-rational one and closest-first): the hidden part
+#: is (type, intention).
+TYPED = tandem.scenario("paper").replace('name = "paper"', 'name = "paper-typed"') + """
+[[human_types]]
+name = "rational"
+prior = 0.5
+kind = "boltzmann"
+
+[[human_types]]
+name = "closest"
+prior = 0.5
+kind = "closest-first"
+"""
 DATA = Path(__file__).resolve().parent / "data"
 
 
@@ -25,6 +39,20 @@ def shared_pomdp_dir():
     if os.environ.get("CI"):
         pytest.fail("CI is set but " + message)
     pytest.skip(message)
+
+
+def require(module):
+    """Imports an optional dependency of a test module (Gymnasium, PettingZoo, pyarrow, Dask,
+    Ray); missing, it skips the module, except under CI, where it fails: CI installs them
+    all, so that nothing is skipped there."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as e:
+        if os.environ.get("CI"):
+            pytest.fail(f"CI is set but {module} is not installed: {e}", pytrace=False)
+        pytest.skip(f"{module} is not installed", allow_module_level=True)
 
 
 @pytest.fixture
