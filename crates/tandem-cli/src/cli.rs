@@ -160,6 +160,62 @@ pub enum Command {
     /// Fit human types to recorded episodes (`simulate --traces`) and write them as a
     /// scenario's `[[human_types]]`.
     Fit(crate::commands::FitArgs),
+    /// Run a study with people: a web page where a person plays the human beside the robot,
+    /// every step recorded in a database (the studio).
+    ///
+    /// Prints `listening on http://HOST:PORT` and `admin token: TOKEN` (random, or
+    /// $TANDEM_ADMIN_TOKEN) once it serves; Ctrl-C stops it, every acknowledged step saved.
+    /// Without STUDY it serves the default study: paper, a QMDP robot, the belief shown, 3
+    /// episodes. `docs/studio.md` describes the study file.
+    Serve(ServeArgs),
+    /// A study's database: export it for `tandem fit`.
+    Study {
+        /// What to do.
+        #[command(subcommand)]
+        command: StudyCommand,
+    },
+}
+
+/// `tandem serve`.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// The study file (TOML) [default: the default study].
+    #[arg(value_name = "STUDY.toml")]
+    pub study: Option<PathBuf>,
+    /// Where to listen, HOST:PORT (127.0.0.1:0 picks a free port). Loopback by default: only
+    /// this machine reaches it until you give another address, such as 0.0.0.0:8080, behind
+    /// a TLS proxy.
+    #[arg(long, value_name = "ADDR", default_value = tandem_studio::DEFAULT_ADDR)]
+    pub addr: String,
+    /// The database (SQLite, created if missing; a restart on it resumes every session)
+    /// [default: the study file with the extension .db, or tandem-studio.db].
+    #[arg(long, value_name = "FILE")]
+    pub db: Option<PathBuf>,
+    /// A traces file (`tandem simulate --traces`) to step through at /replay/file-K.
+    #[arg(long, value_name = "FILE")]
+    pub replay: Option<PathBuf>,
+    /// The most memory a model, a solve or a file read may take, e.g. 500M or 16G.
+    #[arg(long, value_name = "SIZE", value_parser = parse_bytes, default_value = "8G")]
+    pub max_memory: u64,
+}
+
+/// `tandem study`'s subcommands.
+#[derive(Debug, Subcommand)]
+pub enum StudyCommand {
+    /// Write every finished episode of a study's database as JSON lines: the format `tandem
+    /// simulate --traces` writes, with participant, condition, robot and wall-clock times;
+    /// `tandem fit` reads it as it is.
+    Export(StudyExportArgs),
+}
+
+/// `tandem study export`.
+#[derive(Debug, Args)]
+pub struct StudyExportArgs {
+    /// The database (`tandem serve --db`).
+    pub db: PathBuf,
+    /// The output file (written by the rule of every output file).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
 }
 
 /// Flags shared by the commands that build a model.

@@ -41,6 +41,7 @@ fn recorded(d: &Domain, human: HumanKind, n: usize, seed: u64) -> Vec<Episode> {
                 episode: None,
                 human: Some(human),
                 human_model: None,
+                study: Default::default(),
                 steps,
                 end: RecordedX::of(d, x),
             };

@@ -70,10 +70,41 @@ pub struct EpisodeRecord {
     /// The constants of a `model` human, if known.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub human_model: Option<HumanModelParams>,
+    /// Where a study recorded it (the studio's export): who played, in which condition,
+    /// with which robot, and when.
+    #[serde(flatten)]
+    pub study: StudyFields,
     /// Every step.
     pub steps: Vec<RecordedStep>,
     /// The observed part after the last step.
     pub end: RecordedX,
+}
+
+/// What the studio's export adds to a record: the participant who played the human, the
+/// study's condition and robot, and wall-clock times. All may be left out (`simulate
+/// --traces` writes none of them), and fitting ignores them.
+// Not `deny_unknown_fields` itself: flattened into `EpisodeRecord`, which refuses whatever
+// neither of them knows.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StudyFields {
+    /// The participant's id.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub participant: Option<String>,
+    /// The study's condition.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub condition: Option<String>,
+    /// The robot: its solver, `greedy`, or a policy file's solver and path.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
+    /// When the episode began, UTC (RFC 3339, `2026-05-01T12:00:00.000Z`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub started_at: Option<String>,
+    /// When its last step was taken, UTC (RFC 3339).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub finished_at: Option<String>,
+    /// For each step, the milliseconds from `started_at` to when the person's move came in.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_ms: Option<Vec<u64>>,
 }
 
 impl RecordedX {

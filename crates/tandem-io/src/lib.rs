@@ -12,6 +12,8 @@
 //! - [`output`]: the rule every output file follows (atomic, links followed, read-only files,
 //!   devices and FIFOs respected, never an input);
 //! - [`read`]: input files read within a byte limit and an interrupt;
+//! - [`database`]: what may be opened as a database file (the studio's), by the output
+//!   rule's refusals;
 //! - [`solving`]: a loaded model solved as every front end solves it, its policy file, and
 //!   its report in the words of `tandem solve --json`.
 //!
@@ -23,6 +25,7 @@
 //! **Architecture Invariant:** the only library crate that touches the file system; no
 //! front end opens a model, policy or traces file, or writes an output, but through it.
 
+pub mod database;
 pub mod error;
 pub mod output;
 pub mod policy;
@@ -34,6 +37,7 @@ pub mod traces;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+pub use database::{database_to_read, database_to_write};
 pub use error::{Error, ErrorKind, Result};
 pub use output::Output;
 pub use policy::{

@@ -34,7 +34,7 @@ pub struct Output {
 }
 
 /// Where the bytes of an output go.
-enum Target {
+pub(crate) enum Target {
     /// An existing regular file: replaced atomically, keeping its mode and owner.
     Replace { path: PathBuf, meta: Metadata },
     /// Nothing there yet: created atomically.
@@ -125,7 +125,7 @@ impl Output {
 
 /// Follows `path` to what writing it would touch, refusing directories, read-only files and
 /// missing parent directories.
-fn resolve(path: &Path) -> Result<Target> {
+pub(crate) fn resolve(path: &Path) -> Result<Target> {
     let refuse = |why: String| Err(Error::failure(why).in_file(path.display()));
     if path.as_os_str().is_empty() {
         return Err(Error::usage(

@@ -429,6 +429,7 @@ pub fn episode_record(
         human,
         human_model: matches!(human, Some(tandem_humans::HumanKind::Model))
             .then(|| scenario.human_model.clone()),
+        study: Default::default(),
         steps,
         end: x(trace.final_state.as_ref()?),
     })

@@ -23,6 +23,8 @@ pub enum Spelling {
     Flag,
     /// Python's keyword arguments: `rollout_depth=`, `epsilon=0.5`.
     Keyword,
+    /// Keys of a TOML file (the studio's study file): `rollout_depth`, `epsilon = 0.5`.
+    Key,
 }
 
 impl Spelling {
@@ -31,6 +33,7 @@ impl Spelling {
         match self {
             Spelling::Flag => format!("--{name}"),
             Spelling::Keyword => format!("{}=", name.replace('-', "_")),
+            Spelling::Key => name.replace('-', "_"),
         }
     }
 
@@ -39,6 +42,7 @@ impl Spelling {
         match self {
             Spelling::Flag => format!("--{name} {value}"),
             Spelling::Keyword => format!("{}={value}", name.replace('-', "_")),
+            Spelling::Key => format!("{} = {value}", name.replace('-', "_")),
         }
     }
 }

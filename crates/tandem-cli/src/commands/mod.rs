@@ -9,8 +9,10 @@ mod fit;
 mod info;
 mod run;
 mod scenarios;
+mod serve;
 mod simulate;
 mod solve;
+mod study;
 mod watch;
 
 use std::io::Write;
@@ -50,6 +52,8 @@ pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
         Command::Export(args) => export::export(args, interrupt),
         Command::ExportPolicy(args) => export::export_policy(args, interrupt),
         Command::Fit(args) => fit::fit(args, interrupt),
+        Command::Serve(args) => serve::serve(args, interrupt),
+        Command::Study { command } => study::study(command, interrupt),
     }
 }
 

@@ -45,6 +45,7 @@ pub(crate) fn recorded(
                 episode: Some(i as u64),
                 human: Some(human),
                 human_model: None,
+                study: Default::default(),
                 steps,
                 end: RecordedX::of(&d, x),
             };

@@ -24,6 +24,7 @@ fn lines() -> Vec<String> {
                 episode: None,
                 human: Some(HumanKind::Fickle { switch: 0.2 }),
                 human_model: None,
+                study: Default::default(),
                 steps: e
                     .steps
                     .iter()
