@@ -188,8 +188,13 @@ pub fn prepare(
         .iter()
         .enumerate()
         .map(|(i, spec)| {
-            prepare_one(spec, limits, interrupt, observer)
-                .map_err(|e| e.context(format!("condition {} (conditions[{i}])", spec.name)))
+            prepare_one(spec, limits, interrupt, observer).map_err(|mut e| {
+                // The libraries name the command line's solver flag; a study names a robot.
+                e.message = e
+                    .message
+                    .replace("`--solver online`", "`robot = \"online\"`");
+                e.context(format!("condition {} (conditions[{i}])", spec.name))
+            })
         })
         .collect()
 }

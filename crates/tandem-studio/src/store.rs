@@ -175,7 +175,7 @@ fn db_error(path: &Path, e: impl std::fmt::Display) -> Error {
         .in_file(path.display())
 }
 
-/// Opens a connection for writing, in WAL mode with full syncs.
+/// Opens a connection for writing (changing nothing yet).
 fn open_rw(path: &Path) -> Result<Connection> {
     let conn = Connection::open_with_flags(
         path,
@@ -186,6 +186,11 @@ fn open_rw(path: &Path) -> Result<Connection> {
     .map_err(|e| db_error(path, e))?;
     conn.busy_timeout(std::time::Duration::from_secs(5))
         .map_err(|e| db_error(path, e))?;
+    Ok(conn)
+}
+
+/// Puts a studio database in WAL mode with full syncs (the mode is kept in the file).
+fn durable(conn: &Connection, path: &Path) -> Result<()> {
     let mode: String = conn
         .query_row("PRAGMA journal_mode = WAL", [], |r| r.get(0))
         .map_err(|e| db_error(path, e))?;
@@ -196,8 +201,7 @@ fn open_rw(path: &Path) -> Result<Connection> {
         ));
     }
     conn.execute_batch("PRAGMA synchronous = FULL; PRAGMA foreign_keys = ON;")
-        .map_err(|e| db_error(path, e))?;
-    Ok(conn)
+        .map_err(|e| db_error(path, e))
 }
 
 /// Opens a connection for reading only.
@@ -329,6 +333,7 @@ impl Store {
             )
             .map_err(|e| db_error(path, e))?;
         if tables == 0 {
+            durable(&conn, path)?;
             let tx = conn.transaction().map_err(|e| db_error(path, e))?;
             tx.execute_batch(SCHEMA).map_err(|e| db_error(path, e))?;
             let now = crate::clock::now_ms();
@@ -364,6 +369,7 @@ impl Store {
                 ))
                 .in_file(path.display()));
             }
+            durable(&conn, path)?;
         }
         let saved = load(&conn, path)?;
         let (tx, rx) = mpsc::channel();

@@ -668,7 +668,10 @@ fn relative(spec: &str, dir: &Path) -> String {
         return spec.to_string();
     }
     let beside = dir.join(path);
-    if tandem_model::Scenario::embedded(spec).is_ok() && !beside.exists() {
+    // A name without a directory or an extension (`paper`, `grid-99`) is a scenario's
+    // name, whose errors are the name rules', unless a file beside the study has it.
+    let name_like = !spec.contains(['/', '.']);
+    if name_like && std::fs::symlink_metadata(&beside).is_err() {
         return spec.to_string();
     }
     beside.display().to_string()
@@ -921,6 +924,10 @@ mod tests {
         };
         assert_eq!(name, "online");
         assert_eq!(settings.simulations, Some(300));
-        assert_eq!(settings.decision_memory, Some(64 << 20));
+        assert_eq!(
+            settings.decision_memory,
+            Some(64_000_000),
+            "M is 10^6, as --max-memory"
+        );
     }
 }
