@@ -211,7 +211,7 @@ fn base64_decode(s: &str) -> Vec<u8> {
 
 /// The key for a move: the arrow keys on even steps, WASD on odd ones, space to wait.
 fn key_of(a: Action, t: u64) -> &'static str {
-    let arrows = t % 2 == 0;
+    let arrows = t.is_multiple_of(2);
     match (a, arrows) {
         (Action::North, true) => "\u{E013}",
         (Action::South, true) => "\u{E015}",
