@@ -853,9 +853,12 @@ fn help_of_every_subcommand() {
         "watch",
         "export",
         "fit",
+        "serve",
+        "study export",
     ] {
         all.push_str(&format!("\n===== tandem {sub} --help\n"));
-        all.push_str(&ok(&[sub, "--help"]));
+        let words: Vec<&str> = sub.split(' ').chain(["--help"]).collect();
+        all.push_str(&ok(&words));
     }
     insta::assert_snapshot!(all);
 }

@@ -9,4 +9,5 @@ mod numeric_flags;
 mod online;
 mod output;
 mod solvers;
+mod studio;
 mod types;

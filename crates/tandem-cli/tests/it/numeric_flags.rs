@@ -115,6 +115,9 @@ fn base(sub: &str, flag: &str, solver: &str) -> Vec<String> {
             "out-sarsop.policy",
         ],
         "fit" => vec!["fit", "paper", "paper.jsonl", "-o", "fitted.toml"],
+        // Every extreme value of --max-memory is refused before the study is read; one
+        // that was not would fail on the missing study rather than serve forever.
+        "serve" => vec!["serve", "no-such-study.toml", "--addr", "127.0.0.1:0"],
         other => panic!("`{other}` has numeric flags: give it a base command line here"),
     };
     let bounds: &[(&str, &str)] = match sub {
