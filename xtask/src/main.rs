@@ -16,6 +16,12 @@
 //!   and in total.
 //! - `cargo xtask lint`: `cargo fmt --check` and `cargo clippy -D warnings` over the
 //!   workspace, the checks every commit must pass.
+//! - `cargo xtask loadtest [--participants N] [--seconds S]`: the studio under load on
+//!   loopback (see `loadtest.rs`): N participants (default 50) stepping as fast as the
+//!   server answers for S seconds (default 10) per robot, QMDP and `online`; server-side
+//!   step latency p50/p99, steps per second, and no step lost or duplicated in the database.
+
+mod loadtest;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -40,7 +46,10 @@ tasks:
   fuzz [--seconds N] [TARGET...]
                         run every fuzz target (or those named) for N seconds each (default
                         60) and count executions
-  lint                  cargo fmt --check and cargo clippy -D warnings";
+  lint                  cargo fmt --check and cargo clippy -D warnings
+  loadtest [--participants N] [--seconds S]
+                        the studio under load on loopback: N participants (default 50)
+                        for S seconds (default 10) with a QMDP and an online robot";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -57,6 +66,19 @@ fn main() -> ExitCode {
             }
         },
         ["fuzz", rest @ ..] => fuzz_command(rest),
+        ["loadtest", rest @ ..] => match loadtest_flags(rest) {
+            Ok((n, s)) => match loadtest::loadtest(n, s, &root().join("target/loadtest")) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            },
+            Err(e) => {
+                eprintln!("error: {e}\n\n{USAGE}");
+                ExitCode::from(2)
+            }
+        },
         [] => {
             eprintln!("{USAGE}");
             ExitCode::from(2)
@@ -194,6 +216,26 @@ fn reproduce(check: bool) -> ExitCode {
     }
     eprintln!("reproduced in {:.1} s", started.elapsed().as_secs_f64());
     ExitCode::SUCCESS
+}
+
+/// `--participants N` (1 to 500, default 50) and `--seconds S` (1 to 600, default 10).
+fn loadtest_flags(args: &[&str]) -> Result<(usize, u64), String> {
+    let (mut n, mut s) = (50usize, 10u64);
+    let mut it = args.iter();
+    while let Some(&flag) = it.next() {
+        let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+        let number: u64 = value
+            .parse()
+            .map_err(|_| format!("{flag} {value}: not a whole number"))?;
+        match flag {
+            "--participants" if (1..=500).contains(&number) => n = number as usize,
+            "--seconds" if (1..=600).contains(&number) => s = number,
+            "--participants" => return Err(format!("{flag} {value}: from 1 to 500")),
+            "--seconds" => return Err(format!("{flag} {value}: from 1 to 600")),
+            other => return Err(format!("unknown flag {other}")),
+        }
+    }
+    Ok((n, s))
 }
 
 /// `--episodes N`, `--millis MS` and `--big-episodes M`, each optional.

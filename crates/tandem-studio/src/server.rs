@@ -115,7 +115,10 @@ pub(crate) struct App {
     next_number: tokio::sync::Mutex<u64>,
     new_participants: Mutex<Bucket>,
     cpu: Arc<Semaphore>,
+    /// From a step's request to its response, commit included.
     latencies: Mutex<Latencies>,
+    /// The robot's decision and the world's step alone.
+    compute: Mutex<Latencies>,
 }
 
 impl App {
@@ -165,6 +168,7 @@ impl App {
             }),
             cpu: Arc::new(Semaphore::new(cores)),
             latencies: Mutex::new(Latencies::default()),
+            compute: Mutex::new(Latencies::default()),
         })
     }
 
@@ -443,17 +447,18 @@ async fn step(State(app): State<Arc<App>>, Path(id): Path<String>, body: Bytes) 
     };
     let worker = Arc::clone(&app);
     let joined = tokio::task::spawn_blocking(move || {
+        let computing = Instant::now();
         let r = slot.session.step(
             request,
             &worker.ctx(),
             Instant::now(),
             crate::clock::now_ms(),
         );
-        (slot, r)
+        (slot, r, computing.elapsed())
     })
     .await;
     drop(permit);
-    let Ok((mut slot, result)) = joined else {
+    let Ok((mut slot, result, computed)) = joined else {
         return error(StatusCode::INTERNAL_SERVER_ERROR, "the step failed");
     };
     match result {
@@ -461,6 +466,7 @@ async fn step(State(app): State<Arc<App>>, Path(id): Path<String>, body: Bytes) 
         Ok(Stepped::New { response, ops }) => match app.store.commit(ops).await {
             Ok(()) => {
                 lock(&app.latencies).record(started.elapsed());
+                lock(&app.compute).record(computed);
                 json_response(StatusCode::OK, response)
             }
             Err(e) => {
@@ -607,6 +613,7 @@ async fn summary(State(app): State<Arc<App>>, headers: HeaderMap) -> Response {
             "episodes": episodes,
             "replays": app.replays.keys(),
             "step_latency": lock(&app.latencies).summary(),
+            "step_compute": lock(&app.compute).summary(),
         })
         .to_string(),
     )

@@ -200,7 +200,7 @@ fn durable(conn: &Connection, path: &Path) -> Result<()> {
             format!("SQLite would not use its write-ahead log (journal mode {mode})"),
         ));
     }
-    conn.execute_batch("PRAGMA synchronous = FULL; PRAGMA foreign_keys = ON;")
+    conn.execute_batch("PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = ON;")
         .map_err(|e| db_error(path, e))
 }
 
