@@ -2,7 +2,8 @@
 //! time. For each robot (QMDP, and `online` at its default budget) an in-process studio on
 //! `127.0.0.1:0` with its own database serves N participants (default 50), each a thread
 //! that steps as fast as the server answers (the model human's moves, episode after
-//! episode) for S seconds (default 10) or until 200,000 steps in all. It reports the
+//! episode) for S seconds (default 10) or until 200,000 steps in all; with `--pace P`,
+//! each steps at most P times a second instead (a person's pace). It reports the
 //! server-side step latency (from the request's arrival to its response, the commit
 //! included: `step_latency` of the admin summary) at p50 and p99, the robot's decision
 //! alone (`step_compute`), the client's round trips, and steps per second; then checks the
@@ -50,10 +51,13 @@ fn quantile(sorted: &[f64], p: f64) -> f64 {
 fn participant(
     addr: std::net::SocketAddr,
     p: usize,
+    pace: f64,
     stop: &AtomicBool,
     total: &AtomicU64,
 ) -> Result<(u64, Vec<f64>), String> {
-    let domain = Domain::new(Scenario::embedded("paper").expect("paper")).map_err(|e| e.to_string())?;
+    let began = Instant::now();
+    let domain =
+        Domain::new(Scenario::embedded("paper").expect("paper")).map_err(|e| e.to_string())?;
     let mut c = Client::new(addr).map_err(|e| e.to_string())?;
     // New participants are rate-limited server-wide: wait for a turn as a page would.
     let body = json!({ "participant": format!("load-{p}") }).to_string();
@@ -91,6 +95,13 @@ fn participant(
                 break 'episodes;
             }
             let a = human.act(&domain, x, &mut rng);
+            if pace > 0.0 {
+                // A person's pace: step k no sooner than k / pace seconds in.
+                let due = began + Duration::from_secs_f64(acknowledged as f64 / pace);
+                if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                    std::thread::sleep(wait);
+                }
+            }
             let sent = Instant::now();
             let r = c
                 .post(
@@ -121,12 +132,20 @@ fn participant(
 }
 
 /// One robot's run.
-fn run(robot: &str, participants: usize, seconds: u64, dir: &Path) -> Result<Measured, String> {
+fn run(
+    robot: &str,
+    sync: &str,
+    pace: f64,
+    participants: usize,
+    seconds: u64,
+    dir: &Path,
+) -> Result<Measured, String> {
     let _ = std::fs::remove_dir_all(dir);
     std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
     let text = format!(
-        "title = \"load test\"\nepisodes = 1000\nrate_limit = 10000\n\n[[conditions]]\n\
-         name = \"load\"\nscenario = \"paper\"\nrobot = \"{robot}\"\nshow_belief = true\n"
+        "title = \"load test\"\nepisodes = 1000\nrate_limit = 10000\nsync = \"{sync}\"\n\n\
+         [[conditions]]\nname = \"load\"\nscenario = \"paper\"\nrobot = \"{robot}\"\n\
+         show_belief = true\n"
     );
     let study = Study::parse(&text, "loadtest.toml", dir).map_err(|e| e.message)?;
     let options = Options::local(dir.join("load.db"));
@@ -143,7 +162,7 @@ fn run(robot: &str, participants: usize, seconds: u64, dir: &Path) -> Result<Mea
         let handles: Vec<_> = (0..participants)
             .map(|p| {
                 let (stop, total) = (&stop, &total);
-                scope.spawn(move || participant(addr, p, stop, total))
+                scope.spawn(move || participant(addr, p, pace, stop, total))
             })
             .collect();
         while started.elapsed() < Duration::from_secs(seconds)
@@ -154,7 +173,10 @@ fn run(robot: &str, participants: usize, seconds: u64, dir: &Path) -> Result<Mea
         stop.store(true, Ordering::Relaxed);
         handles
             .into_iter()
-            .map(|h| h.join().unwrap_or_else(|_| Err("a participant panicked".into())))
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err("a participant panicked".into()))
+            })
             .collect()
     });
     let elapsed = started.elapsed().as_secs_f64();
@@ -179,7 +201,10 @@ fn run(robot: &str, participants: usize, seconds: u64, dir: &Path) -> Result<Mea
     // Against the database: every acknowledged step stored once, no gap in any episode.
     let counts = tandem_studio::store::step_counts(&db).map_err(|e| e.message)?;
     if counts.len() != participants {
-        return Err(format!("{} participants stored, {participants} joined", counts.len()));
+        return Err(format!(
+            "{} participants stored, {participants} joined",
+            counts.len()
+        ));
     }
     for c in &counts {
         let p: usize = c
@@ -204,7 +229,7 @@ fn run(robot: &str, participants: usize, seconds: u64, dir: &Path) -> Result<Mea
     trips.sort_by(f64::total_cmp);
     let steps: u64 = acknowledged.iter().sum();
     Ok(Measured {
-        robot: robot.to_string(),
+        robot: format!("{robot}, sync {sync}"),
         steps,
         seconds: elapsed,
         server: summary["step_latency"].clone(),
@@ -216,16 +241,30 @@ fn run(robot: &str, participants: usize, seconds: u64, dir: &Path) -> Result<Mea
 
 /// Runs the load test: `participants` at once for `seconds` per robot, databases under
 /// `dir`. Prints one line per robot; fails if a step was lost or duplicated.
-pub fn loadtest(participants: usize, seconds: u64, dir: &Path) -> Result<(), String> {
+pub fn loadtest(participants: usize, seconds: u64, pace: f64, dir: &Path) -> Result<(), String> {
+    let how = if pace > 0.0 {
+        format!("at {pace} steps a second each")
+    } else {
+        "as fast as the server answers".to_string()
+    };
     eprintln!(
-        "load test: {participants} participants on 127.0.0.1 stepping as fast as the server \
-         answers, {seconds} s per robot (at most {MAX_STEPS} steps), paper, the belief shown"
+        "load test: {participants} participants on 127.0.0.1 stepping {how}, {seconds} s per \
+         robot (at most {MAX_STEPS} steps), paper, the belief shown"
     );
-    for robot in ["qmdp", "online"] {
-        let m = run(robot, participants, seconds, &dir.join(robot))?;
+    // QMDP decides in microseconds, so its figures are the server's and the disk's: with
+    // every commit synced (the default) and with commits left to the operating system.
+    for (robot, sync) in [("qmdp", "full"), ("qmdp", "normal"), ("online", "full")] {
+        let m = run(
+            robot,
+            sync,
+            pace,
+            participants,
+            seconds,
+            &dir.join(format!("{robot}-{sync}")),
+        )?;
         let ms = |v: &Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
         println!(
-            "{:<7} {:>7} steps in {:>5.1} s = {:>7.1} steps/s; server-side step latency p50 \
+            "{:<18} {:>7} steps in {:>5.1} s = {:>7.1} steps/s; server-side step latency p50 \
              {:.2} ms, p99 {:.2} ms (decision alone p50 {:.2} ms, p99 {:.2} ms); client round \
              trip p50 {:.2} ms, p99 {:.2} ms; every acknowledged step stored once",
             m.robot,

@@ -16,10 +16,11 @@
 //!   and in total.
 //! - `cargo xtask lint`: `cargo fmt --check` and `cargo clippy -D warnings` over the
 //!   workspace, the checks every commit must pass.
-//! - `cargo xtask loadtest [--participants N] [--seconds S]`: the studio under load on
-//!   loopback (see `loadtest.rs`): N participants (default 50) stepping as fast as the
-//!   server answers for S seconds (default 10) per robot, QMDP and `online`; server-side
-//!   step latency p50/p99, steps per second, and no step lost or duplicated in the database.
+//! - `cargo xtask loadtest [--participants N] [--seconds S] [--pace P]`: the studio under
+//!   load on loopback (see `loadtest.rs`): N participants (default 50) stepping as fast as
+//!   the server answers (or P steps a second each) for S seconds (default 10) per robot,
+//!   QMDP and `online`; server-side step latency p50/p99, steps per second, and no step
+//!   lost or duplicated in the database.
 
 mod loadtest;
 
@@ -47,9 +48,10 @@ tasks:
                         run every fuzz target (or those named) for N seconds each (default
                         60) and count executions
   lint                  cargo fmt --check and cargo clippy -D warnings
-  loadtest [--participants N] [--seconds S]
+  loadtest [--participants N] [--seconds S] [--pace P]
                         the studio under load on loopback: N participants (default 50)
-                        for S seconds (default 10) with a QMDP and an online robot";
+                        for S seconds (default 10) with a QMDP and an online robot, as
+                        fast as answered or P steps a second each";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -67,7 +69,7 @@ fn main() -> ExitCode {
         },
         ["fuzz", rest @ ..] => fuzz_command(rest),
         ["loadtest", rest @ ..] => match loadtest_flags(rest) {
-            Ok((n, s)) => match loadtest::loadtest(n, s, &root().join("target/loadtest")) {
+            Ok((n, s, p)) => match loadtest::loadtest(n, s, p, &root().join("target/loadtest")) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -218,24 +220,30 @@ fn reproduce(check: bool) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// `--participants N` (1 to 500, default 50) and `--seconds S` (1 to 600, default 10).
-fn loadtest_flags(args: &[&str]) -> Result<(usize, u64), String> {
-    let (mut n, mut s) = (50usize, 10u64);
+/// `--participants N` (1 to 500, default 50), `--seconds S` (1 to 600, default 10) and
+/// `--pace P` (steps a second per participant, 0 to 100; default 0, as fast as answered).
+fn loadtest_flags(args: &[&str]) -> Result<(usize, u64, f64), String> {
+    let (mut n, mut s, mut pace) = (50usize, 10u64, 0.0f64);
     let mut it = args.iter();
     while let Some(&flag) = it.next() {
         let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
-        let number: u64 = value
+        let number: f64 = value
             .parse()
-            .map_err(|_| format!("{flag} {value}: not a whole number"))?;
+            .map_err(|_| format!("{flag} {value}: not a number"))?;
+        let whole = number.fract() == 0.0;
         match flag {
-            "--participants" if (1..=500).contains(&number) => n = number as usize,
-            "--seconds" if (1..=600).contains(&number) => s = number,
-            "--participants" => return Err(format!("{flag} {value}: from 1 to 500")),
-            "--seconds" => return Err(format!("{flag} {value}: from 1 to 600")),
+            "--participants" if whole && (1.0..=500.0).contains(&number) => n = number as usize,
+            "--seconds" if whole && (1.0..=600.0).contains(&number) => s = number as u64,
+            "--pace" if (0.0..=100.0).contains(&number) => pace = number,
+            "--participants" => {
+                return Err(format!("{flag} {value}: a whole number from 1 to 500"));
+            }
+            "--seconds" => return Err(format!("{flag} {value}: a whole number from 1 to 600")),
+            "--pace" => return Err(format!("{flag} {value}: from 0 to 100 steps a second")),
             other => return Err(format!("unknown flag {other}")),
         }
     }
-    Ok((n, s))
+    Ok((n, s, pace))
 }
 
 /// `--episodes N`, `--millis MS` and `--big-episodes M`, each optional.

@@ -134,7 +134,9 @@
     inFlight = false;
     if (r && r.status === 200) {
       const t = state.t;
+      const layout = state.layout;
       state = r.data.state;
+      state.layout = state.layout || layout;
       logEvents(r.data.events, t);
       say(r.data.events.map((e) => EVENTS[e] || e).join(" "));
       render();

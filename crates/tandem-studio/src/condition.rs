@@ -78,6 +78,8 @@ pub struct Condition {
     pub robot: String,
     /// The episode's cut-off.
     pub horizon: u32,
+    /// Whether the robot plans at every step (`online`, `pomcp`, or a policy file of one).
+    pub plans_online: bool,
     /// The grid as the page draws it.
     pub layout: Value,
 }
@@ -211,21 +213,24 @@ fn prepare_one(
     });
     let scenario_spec = Some(spec.scenario.as_str());
     let decisions = || Budget::unlimited().with_interrupt(Arc::clone(interrupt));
-    let (model, policy, robot): (Model, Arc<dyn Policy>, String) = match &spec.robot {
+    let (model, policy, robot, plans_online): (Model, Arc<dyn Policy>, String, bool) = match &spec
+        .robot
+    {
         RobotSpec::Greedy => {
             let model = load_model(scenario_spec, limits, Enumerate::Never)?;
             let generative = Arc::new(scenario_planner(&model)?.generative().clone());
             let greedy = GreedyRobot::new(Arc::clone(&generative));
-            (model, Arc::new(greedy), "greedy".to_string())
+            (model, Arc::new(greedy), "greedy".to_string(), false)
         }
         RobotSpec::PolicyFile(path) => {
             let (model, loaded) = load_model_and_policy(scenario_spec, limits, path)?;
             let name = format!("{} ({})", loaded.solver, path.display());
-            (
-                model,
-                Arc::new(loaded.policy.with_budget(decisions())),
-                name,
-            )
+            let online = matches!(
+                loaded.policy,
+                tandem_solvers::SolvedPolicy::Online(_) | tandem_solvers::SolvedPolicy::Pomcp(_)
+            );
+            let policy = loaded.policy.with_budget(decisions());
+            (model, Arc::new(policy), name, online)
         }
         RobotSpec::Solver {
             name,
@@ -261,7 +266,12 @@ fn prepare_one(
                 ));
             }
             let policy = solved.policy.with_budget(decisions());
-            (model, Arc::new(policy), name.clone())
+            (
+                model,
+                Arc::new(policy),
+                name.clone(),
+                solver.solver.is_online(),
+            )
         }
     };
     let scenario = scenario_of(&model)?.clone();
@@ -287,6 +297,7 @@ fn prepare_one(
         models,
         policy,
         robot,
+        plans_online,
     })
 }
 

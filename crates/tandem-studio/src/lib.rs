@@ -145,7 +145,8 @@ impl Studio {
             Some(p) => replay::Replays::load(p, &conditions, &options.limits)?,
             None => replay::Replays::none(),
         };
-        let (store, saved) = store::Store::open(&db, &study.fingerprint(), &study.source)?;
+        let (store, saved) =
+            store::Store::open(&db, &study.fingerprint(), &study.source, study.sync)?;
         let app = server::App::new(study, conditions, store, saved, token, replays)?;
         let listener = std::net::TcpListener::bind(&options.addr)
             .map_err(|e| Error::failure(format!("cannot listen on {}: {e}", options.addr)))?;

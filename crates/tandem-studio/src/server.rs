@@ -430,7 +430,7 @@ async fn step(State(app): State<Arc<App>>, Path(id): Path<String>, body: Bytes) 
     let Some(slot) = app.slot(&id) else {
         return no_session();
     };
-    let mut slot = slot.lock_owned().await;
+    let slot = slot.lock_owned().await;
     if slot.broken {
         return error(
             StatusCode::SERVICE_UNAVAILABLE,
@@ -442,24 +442,28 @@ async fn step(State(app): State<Arc<App>>, Path(id): Path<String>, body: Bytes) 
         t: body.t,
         episode: body.episode,
     };
-    let Ok(permit) = Arc::clone(&app.cpu).acquire_owned().await else {
-        return error(StatusCode::SERVICE_UNAVAILABLE, "shutting down");
-    };
-    let worker = Arc::clone(&app);
-    let joined = tokio::task::spawn_blocking(move || {
+    let compute = move |mut slot: tokio::sync::OwnedMutexGuard<Slot>, app: &App| {
         let computing = Instant::now();
-        let r = slot.session.step(
-            request,
-            &worker.ctx(),
-            Instant::now(),
-            crate::clock::now_ms(),
-        );
+        let r = slot
+            .session
+            .step(request, &app.ctx(), Instant::now(), crate::clock::now_ms());
         (slot, r, computing.elapsed())
-    })
-    .await;
-    drop(permit);
-    let Ok((mut slot, result, computed)) = joined else {
-        return error(StatusCode::INTERNAL_SERVER_ERROR, "the step failed");
+    };
+    // A robot that plans at every step decides on a worker thread, one per core at a time;
+    // the others (a table look-up, microseconds) decide where the request is.
+    let (mut slot, result, computed) = if slot.session.plans_online(&app.ctx()) {
+        let Ok(permit) = Arc::clone(&app.cpu).acquire_owned().await else {
+            return error(StatusCode::SERVICE_UNAVAILABLE, "shutting down");
+        };
+        let worker = Arc::clone(&app);
+        let joined = tokio::task::spawn_blocking(move || compute(slot, &worker)).await;
+        drop(permit);
+        match joined {
+            Ok(done) => done,
+            Err(_) => return error(StatusCode::INTERNAL_SERVER_ERROR, "the step failed"),
+        }
+    } else {
+        compute(slot, &app)
     };
     match result {
         Ok(Stepped::Stored(response)) => json_response(StatusCode::OK, response),

@@ -239,6 +239,12 @@ impl Session {
         }
     }
 
+    /// Whether the current episode's robot plans at every step (an online planner), so
+    /// that a step may take tens of milliseconds.
+    pub fn plans_online(&self, ctx: &Context<'_>) -> bool {
+        ctx.conditions[self.live.condition].plans_online
+    }
+
     /// Whether every episode has been played.
     pub fn finished(&self) -> bool {
         self.episode + 1 >= self.plan.len() && self.live.stepper.finished()
@@ -385,8 +391,14 @@ impl Session {
                 end_x: recorded_x(live.stepper.world()),
             });
         }
+        // The layout never changes within an episode: the page has it from the session's
+        // state, and a step's answer leaves it out.
+        let mut state = self.state(ctx);
+        if let Some(o) = state.as_object_mut() {
+            o.remove("layout");
+        }
         let mut response = json!({
-            "state": self.state(ctx),
+            "state": state,
             "robot_action": Action::from_index(robot).name(),
             "human_action": req.action.name(),
             "events": events,

@@ -1,5 +1,9 @@
-//! The study's database: SQLite (compiled in), in WAL mode with `synchronous = FULL`, so
-//! that a transaction that returned is on disk. One writer thread owns the connection
+//! The study's database: SQLite (compiled in), in WAL mode. With the study's `sync =
+//! "full"` (the default) a transaction that returned is on the disk (it survives a power
+//! cut); with `sync = "normal"` it is in the operating system's hands (it survives a crash
+//! or a SIGKILL of the server, not a power cut), which is several times faster on a slow
+//! disk. Checkpoints (moving the log into the file) run on a thread of their own, so
+//! that no commit waits for one. One writer thread owns the connection
 //! that writes: each request's writes are one job, the jobs waiting are committed together
 //! in one transaction (group commit: one fsync for all of them), each in its own savepoint
 //! so that one failing job fails alone, and every job is answered only after the commit.
@@ -189,7 +193,27 @@ fn open_rw(path: &Path) -> Result<Connection> {
     Ok(conn)
 }
 
-/// Puts a studio database in WAL mode with full syncs (the mode is kept in the file).
+/// How far a commit goes before it returns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sync {
+    /// To the disk (`PRAGMA synchronous = FULL`): survives a power cut.
+    Full,
+    /// To the operating system (`NORMAL`): survives a crash of the server, not a power cut.
+    Normal,
+}
+
+impl Sync {
+    /// SQLite's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Sync::Full => "full",
+            Sync::Normal => "normal",
+        }
+    }
+}
+
+/// Puts a studio database in WAL mode (kept in the file) with `sync`; the writer leaves
+/// checkpoints to the checkpointer.
 fn durable(conn: &Connection, path: &Path) -> Result<()> {
     let mode: String = conn
         .query_row("PRAGMA journal_mode = WAL", [], |r| r.get(0))
@@ -200,7 +224,13 @@ fn durable(conn: &Connection, path: &Path) -> Result<()> {
             format!("SQLite would not use its write-ahead log (journal mode {mode})"),
         ));
     }
-    conn.execute_batch("PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = ON;")
+    conn.execute_batch("PRAGMA foreign_keys = ON;")
+        .map_err(|e| db_error(path, e))
+}
+
+/// Sets how far the connection's commits go.
+fn set_sync(conn: &Connection, path: &Path, sync: Sync) -> Result<()> {
+    conn.execute_batch(&format!("PRAGMA synchronous = {};", sync.name()))
         .map_err(|e| db_error(path, e))
 }
 
@@ -323,7 +353,7 @@ impl Store {
     /// new file gets the schema; an existing one must be a tandem studio database of the
     /// same study (a database of another study, or of something else, is left untouched
     /// and refused). Returns the store and what it holds.
-    pub fn open(path: &Path, fingerprint: &str, study: &str) -> Result<(Store, Saved)> {
+    pub fn open(path: &Path, fingerprint: &str, study: &str, sync: Sync) -> Result<(Store, Saved)> {
         let mut conn = open_rw(path)?;
         let tables: i64 = conn
             .query_row(
@@ -372,11 +402,26 @@ impl Store {
             durable(&conn, path)?;
         }
         let saved = load(&conn, path)?;
+        set_sync(&conn, path, sync)?;
+        // No checkpoint in the writer: the checkpointer's connection does them.
+        conn.execute_batch("PRAGMA wal_autocheckpoint = 0;")
+            .map_err(|e| db_error(path, e))?;
+        let checkpoints = open_rw(path)?;
+        set_sync(&checkpoints, path, sync)?;
         let (tx, rx) = mpsc::channel();
+        let (stop_checkpoints, stopped) = mpsc::channel::<()>();
         let shown = path.to_path_buf();
+        let checkpointer = std::thread::Builder::new()
+            .name("studio-checkpoint".into())
+            .spawn(move || checkpoint_loop(checkpoints, stopped))
+            .map_err(|e| Error::failure(format!("cannot start the database thread: {e}")))?;
         let writer = std::thread::Builder::new()
             .name("studio-db".into())
-            .spawn(move || write_loop(conn, rx, &shown))
+            .spawn(move || {
+                write_loop(conn, rx, &shown);
+                drop(stop_checkpoints);
+                let _ = checkpointer.join();
+            })
             .map_err(|e| Error::failure(format!("cannot start the database thread: {e}")))?;
         Ok((
             Store {
@@ -427,6 +472,20 @@ impl Drop for Store {
     fn drop(&mut self) {
         self.close();
     }
+}
+
+/// Every 200 ms, a passive checkpoint (it never blocks the writer, and stops short of
+/// pages a reader still needs); the last one, when the writer is done, truncates the log.
+fn checkpoint_loop(conn: Connection, stop: mpsc::Receiver<()>) {
+    let run = |mode: &str| {
+        let _ = conn.query_row(&format!("PRAGMA wal_checkpoint({mode})"), [], |_| Ok(()));
+    };
+    while let Err(mpsc::RecvTimeoutError::Timeout) =
+        stop.recv_timeout(std::time::Duration::from_millis(200))
+    {
+        run("PASSIVE");
+    }
+    run("TRUNCATE");
 }
 
 /// The most jobs one transaction takes.

@@ -11,6 +11,8 @@
 //! step = "turn"                # turn (default) or tick, with tick_ms
 //! completion_code = "C0FFEE"
 //! seed = 7
+//! rate_limit = 20              # steps a second per session (the default)
+//! sync = "full"                # full (default): every step on the disk; or normal
 //!
 //! [[conditions]]
 //! name = "qmdp"
@@ -123,6 +125,8 @@ pub struct Study {
     pub seed: u64,
     /// The most steps a second one session may take.
     pub rate_limit: f64,
+    /// How far a commit goes before a step is acknowledged.
+    pub sync: crate::store::Sync,
     /// The conditions, at least one.
     pub conditions: Vec<ConditionSpec>,
     /// The study file's text (the default study's TOML when there is no file), which the
@@ -174,6 +178,7 @@ struct RawStudy {
     completion_code: Option<Spanned<toml::Value>>,
     seed: Option<Spanned<toml::Value>>,
     rate_limit: Option<Spanned<toml::Value>>,
+    sync: Option<Spanned<toml::Value>>,
     conditions: Option<Spanned<Vec<Spanned<RawCondition>>>>,
 }
 
@@ -499,6 +504,13 @@ impl Study {
             }
             None => DEFAULT_RATE_LIMIT,
         };
+        let sync = match &raw.sync {
+            Some(v) => match f.choice(v, "sync", &["full", "normal"])? {
+                "full" => crate::store::Sync::Full,
+                _ => crate::store::Sync::Normal,
+            },
+            None => crate::store::Sync::Full,
+        };
         let Some(conditions) = &raw.conditions else {
             return Err(source.missing(
                 "conditions",
@@ -616,6 +628,7 @@ impl Study {
             completion_code,
             seed,
             rate_limit,
+            sync,
             conditions: specs,
             source: text.to_string(),
         })
