@@ -480,3 +480,89 @@ fn the_state_holds_x_t_episode_condition_finished_and_the_belief_where_shown() {
     assert!(p(&r["belief"], "o0") > p(&st["belief"], "o0"));
     let _ = observed(&domain("paper"), &r["state"]);
 }
+
+#[test]
+fn in_tick_mode_a_step_sooner_than_half_a_tick_after_the_last_is_refused() {
+    let dir = scratch_dir("tick");
+    let toml = PAPER_QMDP.replace(
+        "rate_limit = 1000",
+        "rate_limit = 1000\nstep = \"tick\"\ntick_ms = 400",
+    );
+    let server = Server::start(&toml, &dir);
+    let mut c = server.client();
+    let (s, v) = join(&mut c, "ticker");
+    assert_eq!(v["state"]["step"], json!("tick"));
+    assert_eq!(v["state"]["tick_ms"], json!(400));
+    assert_eq!(step(&mut c, &s, "wait", 0).status, 200);
+    let soon = step(&mut c, &s, "wait", 1);
+    assert_eq!(soon.status, 429, "{}", soon.body);
+    assert_eq!(
+        soon.json()["error"],
+        json!("the world steps every 400 ms: this step came too soon after the last")
+    );
+    std::thread::sleep(std::time::Duration::from_millis(250));
+    assert_eq!(step(&mut c, &s, "wait", 1).status, 200);
+}
+
+#[test]
+fn replays_step_through_a_recorded_episode_and_a_traces_file() {
+    let dir = scratch_dir("replay");
+    let (record, _) = simulated_closest_first(7);
+    let traces = dir.join("traces.jsonl");
+    std::fs::write(
+        &traces,
+        format!("{}\n", serde_json::to_string(&record).unwrap()),
+    )
+    .unwrap();
+    let file = dir.join("study.toml");
+    std::fs::write(&file, PAPER_QMDP).unwrap();
+    let study = tandem_studio::Study::load(&file, &Limits::default()).unwrap();
+    let server = Server::try_start_replaying(study, Some(&file), &dir, Some(traces)).unwrap();
+    let mut c = server.client();
+    let (s, _) = join(&mut c, "replayed");
+    for t in 0..3 {
+        assert_eq!(step(&mut c, &s, "west", t).status, 200);
+    }
+    let mut admin = server.admin();
+    let summary = admin.get("/admin/api/summary").unwrap().json();
+    assert_eq!(summary["replays"], json!(["file-1"]));
+    assert_eq!(summary["episodes"][0]["key"], json!("0-0"));
+    assert_eq!(summary["episodes"][0]["steps"], json!(3));
+    assert_eq!(summary["participants"][0]["progress"]["qmdp"], json!(0));
+    let db = admin.get("/admin/api/replay/0-0").unwrap().json();
+    assert_eq!(
+        db["frames"].as_array().unwrap().len(),
+        4,
+        "the start and three steps"
+    );
+    assert_eq!(db["steps"][0]["human"], json!("west"));
+    assert_eq!(db["frames"][0]["human"], json!([2, 0]));
+    let f = admin.get("/admin/api/replay/file-1").unwrap().json();
+    assert_eq!(
+        f["frames"].as_array().unwrap().len(),
+        record.steps.len() + 1
+    );
+    assert_eq!(
+        f["frames"][record.steps.len()],
+        serde_json::to_value(&record.end).unwrap()
+    );
+    let last = f["steps"].as_array().unwrap().last().unwrap().clone();
+    assert!(
+        last["events"]
+            .as_array()
+            .unwrap()
+            .contains(&json!("completed"))
+    );
+    for missing in [
+        "/admin/api/replay/9-9",
+        "/admin/api/replay/file-2",
+        "/admin/api/replay/x",
+    ] {
+        assert_eq!(admin.get(missing).unwrap().status, 404, "{missing}");
+    }
+    assert_eq!(
+        c.get("/replay/file-1").unwrap().status,
+        200,
+        "the page itself"
+    );
+}

@@ -56,8 +56,19 @@ impl Server {
 
     /// Starts, or says why not.
     pub fn try_start(study: Study, file: Option<&Path>, dir: &Path) -> tandem_io::Result<Server> {
+        Server::try_start_replaying(study, file, dir, None)
+    }
+
+    /// Starts with a traces file to replay, or says why not.
+    pub fn try_start_replaying(
+        study: Study,
+        file: Option<&Path>,
+        dir: &Path,
+        replay: Option<PathBuf>,
+    ) -> tandem_io::Result<Server> {
         let db = dir.join("study.db");
-        let options = Options::local(&db);
+        let mut options = Options::local(&db);
+        options.replay = replay;
         let stop = Arc::clone(&options.interrupt);
         let studio = Studio::start(study, file, options, &mut |_| {})?;
         let addr = studio.addr();

@@ -80,6 +80,7 @@ fn every_bad_field_of_a_study_file_gets_a_message_naming_it() {
             "rate_limit a string",
             format!("rate_limit = \"fast\"\n{CONDITION}"),
         ),
+        ("sync misspelt", format!("sync = \"fsync\"\n{CONDITION}")),
         ("no conditions", "title = \"x\"\n".to_string()),
         ("conditions empty", "conditions = []\n".to_string()),
         (
