@@ -119,6 +119,14 @@ pub enum Arena {
 }
 
 impl Arena {
+    /// The true observed part now.
+    pub fn state(&self) -> tandem_model::Observed {
+        match self {
+            Arena::Enumerated(w) => w.state(),
+            Arena::Generative(w) => w.state(),
+        }
+    }
+
     fn inner(&self) -> &dyn World {
         match self {
             Arena::Enumerated(w) => w,

@@ -9,7 +9,7 @@ use serde_json::{Value, json};
 use tandem_humans::HumanInput;
 use tandem_humans::record::RecordedX;
 use tandem_io::{Error, Result};
-use tandem_model::{Action, Cell, Event, Events};
+use tandem_model::{Action, Event, Events};
 use tandem_pomdp::Belief;
 use tandem_sim::{Stepper, World};
 
@@ -126,18 +126,9 @@ pub enum Refused {
     Failed(String),
 }
 
-/// The observed part of a world's view, as traces record it.
-fn recorded_x(arena: &Arena) -> RecordedX {
-    let v = arena.view().expect("a domain world has a view");
-    RecordedX {
-        robot: Cell::from(v.robot),
-        human: Cell::from(v.human),
-        objects: v
-            .objects
-            .iter()
-            .map(|&s| ['f', 'r', 'h', 'b'][s as usize])
-            .collect(),
-    }
+/// The observed part of the world now, as traces record it.
+fn recorded_x(c: &Condition, arena: &Arena) -> RecordedX {
+    RecordedX::of(c.domain(), arena.state())
 }
 
 /// The events' names in the API (`took_intended`, `delivered_by_human`, ...).
@@ -279,7 +270,7 @@ impl Session {
         let c = &ctx.conditions[self.live.condition];
         let stepper = &self.live.stepper;
         let mut state = json!({
-            "x": recorded_x(stepper.world()),
+            "x": recorded_x(c, stepper.world()),
             "t": stepper.t(),
             "episode": self.episode,
             "episodes": self.plan.len(),
@@ -356,7 +347,7 @@ impl Session {
         }
         let c = &ctx.conditions[self.live.condition];
         let live = &mut self.live;
-        let x = recorded_x(live.stepper.world());
+        let x = recorded_x(c, live.stepper.world());
         live.input.set(req.action);
         let robot = live.stepper.policy_action(&*c.policy);
         let out = live
@@ -388,7 +379,7 @@ impl Session {
                 completed: live.stepper.completed(),
                 steps: live.stepper.t(),
                 total_return: live.score,
-                end_x: recorded_x(live.stepper.world()),
+                end_x: recorded_x(c, live.stepper.world()),
             });
         }
         // The layout never changes within an episode: the page has it from the session's
@@ -482,7 +473,7 @@ impl Session {
             }
             for (t, step) in ep.steps.iter().enumerate() {
                 let live = &mut session.live;
-                let x = recorded_x(live.stepper.world());
+                let x = recorded_x(&ctx.conditions[live.condition], live.stepper.world());
                 if step.t as usize != t || x != step.x || live.stepper.finished() {
                     return Err(Error::failure(format!(
                         "{}: step {t} of episode {i} in the database does not follow from the \
