@@ -566,3 +566,63 @@ fn replays_step_through_a_recorded_episode_and_a_traces_file() {
         "the page itself"
     );
 }
+
+#[test]
+fn a_shutdown_during_steps_commits_every_acknowledged_step_and_half_writes_none() {
+    let dir = scratch_dir("shutdown");
+    let server = Server::start(PAPER_QMDP, &dir);
+    let addr = server.addr;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let clients: Vec<_> = (0..4)
+        .map(|p| {
+            let stop = std::sync::Arc::clone(&stop);
+            std::thread::spawn(move || {
+                let mut c = tandem_studio::client::Client::new(addr).unwrap();
+                let (s, _) = join(&mut c, &format!("busy-{p}"));
+                let mut acknowledged = 0u32;
+                let mut t = 0;
+                // Step until the server stops answering (the shutdown), at most 5 s.
+                let began = std::time::Instant::now();
+                while began.elapsed() < std::time::Duration::from_secs(5) {
+                    match c.post(
+                        &format!("/api/sessions/{s}/step"),
+                        &json!({ "action": "wait", "t": t }).to_string(),
+                    ) {
+                        Ok(r) if r.status == 200 => {
+                            acknowledged += 1;
+                            t += 1;
+                            if r.json()["done"] == json!(true) {
+                                t = 0;
+                            }
+                        }
+                        _ if stop.load(std::sync::atomic::Ordering::SeqCst) => break,
+                        Ok(r) => panic!("{}: {}", r.status, r.body),
+                        Err(e) => panic!("{e}"),
+                    }
+                }
+                (format!("busy-{p}"), acknowledged)
+            })
+        })
+        .collect();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    stop.store(true, std::sync::atomic::Ordering::SeqCst);
+    let db = server.db.clone();
+    server.stop();
+    let acknowledged: Vec<(String, u32)> = clients.into_iter().map(|h| h.join().unwrap()).collect();
+    let counts = step_counts(&db).unwrap();
+    for (who, n) in acknowledged {
+        let c = counts.iter().find(|c| c.participant == who).unwrap();
+        let stored: u32 = c.episodes.iter().map(|&(_, rows, _)| rows).sum();
+        // Every acknowledged step is stored; at most the one in flight when the server
+        // stopped is stored without its answer having arrived (a retry would get it).
+        assert!(
+            stored == n || stored == n + 1,
+            "{who}: {n} acknowledged, {stored} stored"
+        );
+        assert!(
+            c.episodes.iter().all(|&(_, rows, next)| rows == next),
+            "{who}: a gap"
+        );
+        assert!(n > 0, "{who} stepped before the shutdown");
+    }
+}
