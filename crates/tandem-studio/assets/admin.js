@@ -59,10 +59,13 @@
       cell(row, e.steps);
       cell(row, e.total_return === null ? "" : e.total_return.toFixed(1));
       cell(row, e.finished ? (e.completed ? "complete" : "cut off") : "playing");
-      const a = document.createElement("a");
-      a.href = "/replay/" + e.key;
-      a.textContent = "replay";
-      cell(row, "").appendChild(a);
+      const replayCell = cell(row, "");
+      if (e.steps > 0) {
+        const a = document.createElement("a");
+        a.href = "/replay/" + e.key;
+        a.textContent = "replay";
+        replayCell.appendChild(a);
+      }
     }
     $("files-block").hidden = s.replays.length === 0;
     const files = $("files");
