@@ -9,9 +9,11 @@ mod fit;
 mod info;
 mod run;
 mod scenarios;
+mod serve;
 mod simulate;
 mod solve;
 mod sweep;
+mod study;
 mod watch;
 
 use std::io::Write;
@@ -53,6 +55,8 @@ pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
         Command::ExportPolicy(args) => export::export_policy(args, interrupt),
         Command::Fit(args) => fit::fit(args, interrupt),
         Command::Sweep(args) => sweep::sweep(args),
+        Command::Serve(args) => serve::serve(args, interrupt),
+        Command::Study { command } => study::study(command, interrupt),
     }
 }
 

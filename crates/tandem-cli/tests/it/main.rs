@@ -11,4 +11,5 @@ mod numeric_flags;
 mod online;
 mod outputs;
 mod solvers;
+mod studio;
 mod types;

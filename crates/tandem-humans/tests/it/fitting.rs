@@ -63,6 +63,7 @@ fn recorded_with(
                 episode: Some(i as u64),
                 human: Some(human),
                 human_model: None,
+                study: Default::default(),
                 steps,
                 end: RecordedX::of(&d, x),
             };
