@@ -2,8 +2,8 @@
 //! (as clap and cargo test their docs) and must print what the block shows (`[..]` elides
 //! part of a line, `...` whole lines); every `sh` block holds only commands this project has
 //! (set-up and CI commands, `cargo xtask` subcommands, `cargo bench` targets that exist), so
-//! that a stale example fails here. (The `python` blocks run in the Python package's tests,
-//! `toml` blocks are parsed below.)
+//! that a stale example fails here. (The `python` blocks and `toml sweep` files are run by
+//! the Python package's tests; `toml` scenarios and `toml study` files are read below.)
 //!
 //! Each file's commands run in a directory of their own holding `tiger.pomdp` (Tiger), one
 //! after the other, so a block may use what an earlier one wrote.
@@ -137,24 +137,32 @@ fn every_sh_block_in_the_docs_holds_commands_this_project_has() {
 }
 
 #[test]
-fn every_scenario_in_the_docs_is_a_valid_scenario() {
+fn every_scenario_and_study_in_the_docs_is_valid() {
     for doc in documents() {
         let text = std::fs::read_to_string(&doc).unwrap();
         for (info, body, at) in blocks(&text) {
-            // `toml` blocks are scenarios, or `[[human_types]]` to add to one.
-            if info != "toml" {
-                continue;
-            }
-            let whole = if body.contains("width =") {
-                body.clone()
-            } else {
-                format!(
-                    "{}\n{body}",
-                    tandem_model::Scenario::embedded("paper").unwrap().to_toml()
-                )
-            };
-            if let Err(e) = tandem_model::Scenario::from_toml(&whole) {
-                panic!("{}:{at}: not a valid scenario: {e}", doc.display());
+            match info.as_str() {
+                // A scenario, or `[[human_types]]` to add to `paper`.
+                "toml" => {
+                    let whole = if body.contains("width =") {
+                        body.clone()
+                    } else {
+                        format!(
+                            "{}\n{body}",
+                            tandem_model::Scenario::embedded("paper").unwrap().to_toml()
+                        )
+                    };
+                    if let Err(e) = tandem_model::Scenario::from_toml(&whole) {
+                        panic!("{}:{at}: not a valid scenario: {e}", doc.display());
+                    }
+                }
+                "toml study" => {
+                    if let Err(e) = tandem_studio::Study::parse(&body, "docs", &root()) {
+                        panic!("{}:{at}: not a valid study file: {e}", doc.display());
+                    }
+                }
+                // Sweep files are checked by the Python package's docs test.
+                _ => {}
             }
         }
     }
