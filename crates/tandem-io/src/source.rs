@@ -460,12 +460,13 @@ fn scenario_model(
         }
         Enumerate::Always => {}
     }
-    if limits.interrupted() {
-        return Err(Error::interrupted(format!(
-            "interrupted before scenario {label} was built"
-        )));
-    }
-    let domain = DomainModel::new_within(scenario, limits.max_bytes).map_err(|e| {
+    // Ctrl-C stops the enumeration and the build within a few thousand observed parts.
+    let stop = || limits.interrupted();
+    let stopped = || Error::interrupted(format!("interrupted while scenario {label} was built"));
+    let domain = DomainModel::new_within_until(scenario, limits.max_bytes, &stop).map_err(|e| {
+        if e == BuildError::Stopped {
+            return stopped();
+        }
         // The refusal names the scenario; a file's label says where it came from.
         let named = matches!(e, BuildError::TooLarge { .. }) && same_name;
         let error = Error::failure(e.to_string());
@@ -475,7 +476,7 @@ fn scenario_model(
             error.context(format!("scenario {label}"))
         }
     })?;
-    let momdp = domain.momdp();
+    let momdp = domain.momdp_until(&stop).ok_or_else(stopped)?;
     Ok(Model::Scenario {
         label,
         domain: Arc::new(domain),

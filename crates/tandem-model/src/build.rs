@@ -43,6 +43,9 @@ pub enum BuildError {
     /// The scenario is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    /// The build was asked to stop (Ctrl-C) before it finished.
+    #[error("the model's build was stopped before it finished")]
+    Stopped,
     /// The MOMDP could need more memory than allowed
     /// ([`ScenarioStats::momdp_bytes_bound`](crate::ScenarioStats)).
     #[error(
@@ -93,6 +96,16 @@ impl DomainModel {
         scenario: crate::Scenario,
         max_bytes: u64,
     ) -> Result<DomainModel, BuildError> {
+        Self::new_within_until(scenario, max_bytes, &|| false)
+    }
+
+    /// [`DomainModel::new_within`], asking `stop` while it enumerates whether to give up
+    /// ([`BuildError::Stopped`] then).
+    pub fn new_within_until(
+        scenario: crate::Scenario,
+        max_bytes: u64,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<DomainModel, BuildError> {
         let bound = crate::size::momdp_bytes_bound(&scenario)?;
         if bound > max_bytes {
             return Err(BuildError::TooLarge {
@@ -104,7 +117,9 @@ impl DomainModel {
                 limit: max_bytes,
             });
         }
-        Ok(DomainModel::new(scenario)?)
+        let domain = Domain::new(scenario)?;
+        let space = StateSpace::enumerate_until(&domain, stop).ok_or(BuildError::Stopped)?;
+        Ok(DomainModel { domain, space })
     }
 
     /// The domain's semantics.
@@ -122,6 +137,13 @@ impl DomainModel {
     /// model, R(x, y, a_r) = Σ_{a_h} P(a_h | x, y) · r(events). Terminal states absorb with
     /// reward 0.
     pub fn momdp(&self) -> Momdp {
+        self.momdp_until(&|| false)
+            .unwrap_or_else(|| unreachable!("a build that is never stopped finishes"))
+    }
+
+    /// [`DomainModel::momdp`], asking `stop` every 1,024 observed parts whether to give up
+    /// (a Ctrl-C while a large model is built): `None` then.
+    pub fn momdp_until(&self, stop: &dyn Fn() -> bool) -> Option<Momdp> {
         let (d, sp) = (&self.domain, &self.space);
         let k = d.objects();
         let n_s = sp.num_states();
@@ -131,6 +153,9 @@ impl DomainModel {
         let mut succ = [(0u32, Events::NONE, Observed::new(0, 0, &[])); 25];
         let mut dist: IntentionDist = [0.0; MAX_LABELS];
         for x in 0..sp.num_observed() {
+            if x.is_multiple_of(1024) && stop() {
+                return None;
+            }
             let xv = sp.observed(x);
             let states = sp.first_state(x)..sp.first_state(x + 1);
             if d.is_terminal(xv) {
@@ -219,19 +244,21 @@ impl DomainModel {
                 }
             }
         }
-        Momdp::from_parts(MomdpParts {
-            discount: d.scenario().discount,
-            states: Names::Count(n_s),
-            actions: action_names(),
-            observations: Names::Count(1),
-            observed: Names::Count(sp.num_observed()),
-            observed_start: sp.first_states().to_vec(),
-            transitions: rows,
-            observation_rows: SparseRows::new(),
-            rewards,
-            initial: self.initial(),
-        })
-        .expect("the domain's model is valid by construction")
+        Some(
+            Momdp::from_parts(MomdpParts {
+                discount: d.scenario().discount,
+                states: Names::Count(n_s),
+                actions: action_names(),
+                observations: Names::Count(1),
+                observed: Names::Count(sp.num_observed()),
+                observed_start: sp.first_states().to_vec(),
+                transitions: rows,
+                observation_rows: SparseRows::new(),
+                rewards,
+                initial: self.initial(),
+            })
+            .expect("the domain's model is valid by construction"),
+        )
     }
 
     /// The initial distribution: x0 with each type's prior times its intention there (the

@@ -48,6 +48,13 @@ impl StateSpace {
     /// action and every human action of non-zero probability under the human model (each
     /// type's, for every type: the type never changes).
     pub fn enumerate(domain: &Domain) -> StateSpace {
+        Self::enumerate_until(domain, &|| false)
+            .unwrap_or_else(|| unreachable!("an enumeration that is never stopped finishes"))
+    }
+
+    /// [`StateSpace::enumerate`], asking `stop` every 1,024 observed parts whether to give
+    /// up (a Ctrl-C while a large scenario is enumerated): `None` then.
+    pub fn enumerate_until(domain: &Domain, stop: &dyn Fn() -> bool) -> Option<StateSpace> {
         let k = domain.objects();
         let types = domain.num_types();
         let x0 = domain.initial();
@@ -62,7 +69,12 @@ impl StateSpace {
         let mut queue = VecDeque::from([0usize]);
         let mut succ = [Observed::new(0, 0, &[]); 25];
         let mut new = vec![0u32; types];
+        let mut visits = 0u64;
         while let Some(xi) = queue.pop_front() {
+            visits += 1;
+            if visits.is_multiple_of(1024) && stop() {
+                return None;
+            }
             let mut any = false;
             for t in 0..types {
                 new[t] = masks[xi * types + t] & !done[xi * types + t];
@@ -152,7 +164,7 @@ impl StateSpace {
             }
         }
         first_state.push(state_observed.len());
-        StateSpace {
+        Some(StateSpace {
             objects: k,
             types,
             observed,
@@ -162,7 +174,7 @@ impl StateSpace {
             state_observed,
             state_label,
             state_type,
-        }
+        })
     }
 
     /// The number of types T: each x has at most T · (k + 1) states.

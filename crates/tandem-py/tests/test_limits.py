@@ -79,3 +79,11 @@ def test_ctrl_c_stops_a_read_that_would_run_to_its_limit():
         tandem.load("/dev/zero", max_memory="40G")
     assert str(e.value) == "interrupted while loading /dev/zero: nothing loaded"
     assert e.value.partial is None
+
+
+def test_ctrl_c_stops_the_build_of_a_large_scenario():
+    # grid-12 takes seconds to enumerate and build; the signal comes well before.
+    threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()
+    with pytest.raises(tandem.Interrupted) as e:
+        tandem.load("grid-12")
+    assert str(e.value) == "interrupted while loading grid-12: nothing loaded"

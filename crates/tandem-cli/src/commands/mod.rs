@@ -12,8 +12,8 @@ mod scenarios;
 mod serve;
 mod simulate;
 mod solve;
-mod sweep;
 mod study;
+mod sweep;
 mod watch;
 
 use std::io::Write;

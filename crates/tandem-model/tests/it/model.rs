@@ -463,3 +463,26 @@ fn the_two_by_twos_successors_written_out_by_hand() {
     // No event when the robot waits: the human never moves into it here.
     assert_eq!(m.reward(s0, Action::Wait.index()), 0.0);
 }
+
+/// A build asked to stop gives up at its next look at the flag, in the enumeration and in
+/// the MOMDP's build alike (a Ctrl-C while grid-12 is built), and one never asked to stop is
+/// the plain build.
+#[test]
+fn a_build_that_is_asked_to_stop_gives_up_in_either_phase() {
+    use std::cell::Cell;
+    let scenario = tandem_model::Scenario::embedded("grid-6").unwrap();
+    let stopped =
+        tandem_model::DomainModel::new_within_until(scenario.clone(), u64::MAX, &|| true);
+    assert_eq!(stopped.err(), Some(tandem_model::BuildError::Stopped));
+    let domain = tandem_model::DomainModel::new_within_until(scenario, u64::MAX, &|| false)
+        .unwrap();
+    // Asked after the first look: the build stops partway.
+    let looks = Cell::new(0);
+    let stop = || {
+        looks.set(looks.get() + 1);
+        looks.get() > 1
+    };
+    assert!(domain.momdp_until(&stop).is_none());
+    assert_eq!(looks.get(), 2);
+    assert_eq!(domain.momdp_until(&|| false).unwrap(), domain.momdp());
+}
