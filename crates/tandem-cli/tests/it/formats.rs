@@ -175,3 +175,48 @@ fn policies_without_vectors_and_sarsop_files_for_another_model_are_refused() {
         r.stderr
     );
 }
+
+/// SARSOP's own policies (`../shared/sarsop/`, written by `pomdpsol`), simulated by tandem:
+/// the 95% interval of the discounted return holds the value SARSOP reported for the
+/// policy (its lower bound at b0 is the value of the plan its vectors are; on Tiger the
+/// bounds meet at the optimum).
+#[test]
+fn sarsops_own_policies_return_what_sarsop_reported() {
+    let (Some(sarsop), Some(pomdp)) = (
+        tandem_testkit::shared_sarsop_dir(),
+        tandem_testkit::shared_pomdp_dir(),
+    ) else {
+        return;
+    };
+    let interval = |model: &Path, policy: &Path| -> (f64, f64) {
+        let v = json(&[
+            "simulate",
+            s(model),
+            "--policy",
+            s(policy),
+            "--episodes",
+            "2000",
+            "--seed",
+            "1",
+            "--json",
+        ]);
+        let ci = &v["metrics"]["discounted_return"]["ci95"];
+        (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap())
+    };
+    // The XML policy pomdpsol wrote for tiger.95: SARSOP's bounds [19.3713, 19.3714].
+    let (lo, hi) = interval(
+        &pomdp.join("tiger.95.POMDP"),
+        &sarsop.join("tiger.95-sarsop.policy"),
+    );
+    assert!(lo <= 19.3713 && 19.3714 <= hi, "[{lo}, {hi}]");
+    // The older plane format, for SARSOP's factored Tiger: its lower bound 19.3711 at b0.
+    let (lo, hi) = interval(&sarsop.join("Tiger.pomdpx"), &sarsop.join("Tiger.policy"));
+    assert!(lo <= 19.3711 && 19.3711 <= hi, "[{lo}, {hi}]");
+    // Hallway after 10 s of SARSOP: bounds [0.970911, 1.21949]; the policy is worth at least
+    // its lower bound, at most the upper.
+    let (lo, hi) = interval(
+        &pomdp.join("Hallway.pomdp"),
+        &sarsop.join("Hallway-sarsop-10s.policy"),
+    );
+    assert!(hi >= 0.970911 && lo <= 1.21949, "[{lo}, {hi}]");
+}

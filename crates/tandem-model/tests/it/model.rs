@@ -471,11 +471,10 @@ fn the_two_by_twos_successors_written_out_by_hand() {
 fn a_build_that_is_asked_to_stop_gives_up_in_either_phase() {
     use std::cell::Cell;
     let scenario = tandem_model::Scenario::embedded("grid-6").unwrap();
-    let stopped =
-        tandem_model::DomainModel::new_within_until(scenario.clone(), u64::MAX, &|| true);
+    let stopped = tandem_model::DomainModel::new_within_until(scenario.clone(), u64::MAX, &|| true);
     assert_eq!(stopped.err(), Some(tandem_model::BuildError::Stopped));
-    let domain = tandem_model::DomainModel::new_within_until(scenario, u64::MAX, &|| false)
-        .unwrap();
+    let domain =
+        tandem_model::DomainModel::new_within_until(scenario, u64::MAX, &|| false).unwrap();
     // Asked after the first look: the build stops partway.
     let looks = Cell::new(0);
     let stop = || {
