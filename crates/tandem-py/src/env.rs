@@ -17,7 +17,8 @@ use pyo3::types::{PyDict, PyTuple};
 use tandem_humans::{DrivenHuman, Human, HumanInput, HumanKind};
 use tandem_model::{Action, Domain, Generative, Status};
 use tandem_sim::{
-    DomainView, DomainWorld, EpisodeMetrics, GenerativeWorld, Outcome, Stepper, World, event_names,
+    DomainView, DomainWorld, EpisodeMetrics, GenerativeWorld, Outcome, ScenarioWorld, Stepper,
+    World, event_names,
 };
 
 use crate::error::error;
@@ -28,20 +29,7 @@ use tandem_io::Enumerate;
 
 /// The world of an episode, as the robot tracks its belief: in the enumerated MOMDP, or
 /// through the generative model.
-enum Sim {
-    Domain(Stepper<DomainWorld<'static>>),
-    Generative(Stepper<GenerativeWorld<'static>>),
-}
-
-/// Runs `$body` with `$s` the stepper of either world.
-macro_rules! on {
-    ($sim:expr, $s:ident => $body:expr) => {
-        match $sim {
-            Sim::Domain($s) => $body,
-            Sim::Generative($s) => $body,
-        }
-    };
-}
+type Sim = Stepper<ScenarioWorld<'static>>;
 
 /// The fields of the observation before the objects' statuses.
 const HEAD: usize = 6;
@@ -112,7 +100,8 @@ impl Env {
                         GenerativeWorld::new(g, human)
                     }
                 };
-                Sim::Generative(Stepper::start(world, seed, episode, horizon).map_err(fail)?)
+                Stepper::start(ScenarioWorld::Generative(world), seed, episode, horizon)
+                    .map_err(fail)?
             }
             (None, tandem_io::Model::Scenario { domain, momdp, .. }) => {
                 let (domain, momdp) = (Arc::clone(domain), Arc::clone(momdp));
@@ -124,7 +113,8 @@ impl Env {
                         DomainWorld::new(domain, momdp, human)
                     }
                 };
-                Sim::Domain(Stepper::start(world, seed, episode, horizon).map_err(fail)?)
+                Stepper::start(ScenarioWorld::Domain(world), seed, episode, horizon)
+                    .map_err(fail)?
             }
             (None, _) => unreachable!("an env's model is a scenario"),
         };
@@ -140,7 +130,7 @@ impl Env {
             .unwrap_or_else(|p| p.into_inner())
             .as_ref()
             .expect("observed after a reset");
-        let x = on!(sim, s => s.world().state());
+        let x = sim.world().state();
         let d = self.model.semantics().expect("a scenario");
         let obs = &mut self.obs;
         let (rx, ry) = d.cell_xy(x.robot());
@@ -187,10 +177,10 @@ impl Env {
         let sim = self.sim()?;
         let action = match (robot, &core) {
             (Some(a), _) => a,
-            (None, Some(core)) => on!(sim, s => s.policy_action(core.policy())),
+            (None, Some(core)) => sim.policy_action(core.policy()),
             (None, None) => return Err(error("the robot's action is missing")),
         };
-        let out = on!(sim, s => s.step(action)).map_err(|e| error(e.to_string()))?;
+        let out = sim.step(action).map_err(|e| error(e.to_string()))?;
         self.last = Some((action, out));
         Ok(out)
     }
@@ -199,10 +189,10 @@ impl Env {
     fn result<'py>(&mut self, py: Python<'py>, out: Outcome) -> PyResult<Bound<'py, PyTuple>> {
         let obs = self.observation(py);
         let sim = self.sim()?;
-        let (done, finished) = on!(sim, s => (s.completed(), s.finished()));
+        let (done, finished) = (sim.completed(), sim.finished());
         let info = PyDict::new(py);
         if finished {
-            let metrics = on!(sim, s => s.metrics().clone());
+            let metrics = sim.metrics().clone();
             info.set_item("episode", metrics_dict(py, &metrics)?)?;
         }
         (obs, out.reward, done, finished && !done, info).into_pyobject(py)
@@ -219,9 +209,9 @@ fn episode(sim: &mut Mutex<Option<Sim>>) -> PyResult<&mut Sim> {
 
 /// Adds the belief's probability of each intention (summed over the types) into `out`.
 fn intention_marginal(sim: &Sim, model: &tandem_io::Model, k: usize, out: &mut [f32]) {
-    match sim {
-        Sim::Domain(s) => {
-            let b = s.belief();
+    let b = sim.belief();
+    match sim.world() {
+        ScenarioWorld::Domain(_) => {
             let space = model
                 .domain()
                 .expect("a domain world's model is enumerated")
@@ -230,8 +220,8 @@ fn intention_marginal(sim: &Sim, model: &tandem_io::Model, k: usize, out: &mut [
                 out[g.label(k)] += p as f32;
             }
         }
-        Sim::Generative(s) => {
-            for (h, &p) in s.belief().probs().iter().enumerate() {
+        ScenarioWorld::Generative(_) => {
+            for (h, &p) in b.probs().iter().enumerate() {
                 out[h % (k + 1)] += p as f32;
             }
         }
@@ -433,7 +423,7 @@ impl Env {
                 )));
             }
             let sim = self.sim()?;
-            return Ok(on!(sim, s => s.policy_action(core.policy())));
+            return Ok(sim.policy_action(core.policy()));
         }
         let p = policy
             .cast::<Policy>()
@@ -462,10 +452,12 @@ impl Env {
             )));
         }
         let sim = self.sim()?;
-        match sim {
-            Sim::Domain(s) => Ok(s.policy_action(p.acting.policy())),
-            Sim::Generative(_) => unreachable!("an enumerated env steps the domain world"),
+        if let ScenarioWorld::Generative(_) = sim.world() {
+            return Err(error(
+                "this environment tracks its belief through the generative model: an enumerated policy cannot act in it",
+            ));
         }
+        Ok(sim.policy_action(p.acting.policy()))
     }
 
     /// The frame of the state now, in `tandem watch`'s characters: the step, the grid, the
@@ -476,14 +468,15 @@ impl Env {
         let horizon = self.horizon;
         let last = self.last;
         let sim = episode(&mut self.sim)?;
-        let (t, view) = on!(&*sim, s => (s.t(), s.world().view()));
+        let (t, view) = (sim.t(), sim.world().view());
         let view = view.expect("a domain world has a view");
-        let (belief, marginals) = on!(&*sim, s => {
-            let b = s.belief();
-            let names = s.world().hidden_names(b.observed());
-            let named: Vec<(String, f64)> = names.into_iter().zip(b.probs().iter().copied()).collect();
-            (named, s.world().marginals(b))
-        });
+        let (belief, marginals) = {
+            let b = sim.belief();
+            let names = sim.world().hidden_names(b.observed());
+            let named: Vec<(String, f64)> =
+                names.into_iter().zip(b.probs().iter().copied()).collect();
+            (named, sim.world().marginals(b))
+        };
         let d = self.domain();
         let mut out = String::new();
         let _ = writeln!(out, "step {t} of at most {horizon}");
@@ -546,7 +539,7 @@ impl Env {
     /// and the human a red disc, a carried object a small diamond on its carrier.
     fn render_rgb<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let sim = self.sim()?;
-        let view = on!(&*sim, s => s.world().view()).expect("a domain world has a view");
+        let view = sim.world().view().expect("a domain world has a view");
         let d = self.domain();
         let s = d.scenario();
         let (w, h) = (usize::from(s.width), usize::from(s.height));
@@ -664,13 +657,13 @@ impl Env {
             .get_mut()
             .unwrap_or_else(|p| p.into_inner())
             .as_ref()
-            .map_or(0, |sim| on!(sim, s => s.t()))
+            .map_or(0, |sim| sim.t())
     }
 
     /// The episode's metrics so far (`tandem.simulate`'s names).
     fn metrics<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let sim = self.sim()?;
-        let m = on!(&*sim, s => s.metrics().clone());
+        let m = sim.metrics().clone();
         metrics_dict(py, &m)
     }
 

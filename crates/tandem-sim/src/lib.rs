@@ -29,11 +29,11 @@ use tandem_pomdp::{BeliefError, Policy};
 
 pub use stats::{Stat, Summary, Z95, Z99, mean_interval};
 pub use stepper::Stepper;
-#[cfg(target_pointer_width = "64")]
-pub use world::GenerativeWorld;
 pub use world::{
     DomainView, DomainWorld, Held, Marginals, ModelWorld, Outcome, Start, World, event_names,
 };
+#[cfg(target_pointer_width = "64")]
+pub use world::{GenerativeWorld, ScenarioWorld};
 
 /// Why a simulation stopped with an error.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

@@ -659,6 +659,82 @@ impl World for GenerativeWorld<'_> {
     }
 }
 
+/// A scenario's world, enumerated or not: what a front end that drives episodes step by
+/// step holds (a studio session, a Python environment), whichever model the robot tracks
+/// its belief in.
+#[cfg(target_pointer_width = "64")]
+pub enum ScenarioWorld<'a> {
+    /// Over the enumerated MOMDP.
+    Domain(DomainWorld<'a>),
+    /// Over the generative model.
+    Generative(GenerativeWorld<'a>),
+}
+
+#[cfg(target_pointer_width = "64")]
+impl ScenarioWorld<'_> {
+    /// The true observed part now.
+    pub fn state(&self) -> tandem_model::Observed {
+        match self {
+            ScenarioWorld::Domain(w) => w.state(),
+            ScenarioWorld::Generative(w) => w.state(),
+        }
+    }
+
+    fn inner(&self) -> &dyn World {
+        match self {
+            ScenarioWorld::Domain(w) => w,
+            ScenarioWorld::Generative(w) => w,
+        }
+    }
+
+    fn inner_mut(&mut self) -> &mut dyn World {
+        match self {
+            ScenarioWorld::Domain(w) => w,
+            ScenarioWorld::Generative(w) => w,
+        }
+    }
+}
+
+#[cfg(target_pointer_width = "64")]
+impl World for ScenarioWorld<'_> {
+    fn discount(&self) -> f64 {
+        self.inner().discount()
+    }
+    fn reset(&mut self, rng: &mut ChaCha8Rng) -> Result<Start, SimError> {
+        self.inner_mut().reset(rng)
+    }
+    fn step(&mut self, action: usize, rng: &mut ChaCha8Rng) -> Result<Outcome, SimError> {
+        self.inner_mut().step(action, rng)
+    }
+    fn update(
+        &self,
+        belief: &Belief,
+        action: usize,
+        outcome: &Outcome,
+        out: &mut Vec<f64>,
+    ) -> Result<f64, BeliefError> {
+        self.inner().update(belief, action, outcome, out)
+    }
+    fn fallback_belief(&self, observed: usize) -> Belief {
+        self.inner().fallback_belief(observed)
+    }
+    fn view(&self) -> Option<DomainView> {
+        self.inner().view()
+    }
+    fn hidden_names(&self, observed: usize) -> Vec<String> {
+        self.inner().hidden_names(observed)
+    }
+    fn marginals(&self, belief: &Belief) -> Option<Marginals> {
+        self.inner().marginals(belief)
+    }
+    fn type_posterior(&self, belief: &Belief) -> Option<f64> {
+        self.inner().type_posterior(belief)
+    }
+    fn action_name(&self, action: usize) -> String {
+        self.inner().action_name(action)
+    }
+}
+
 /// The design's names of the events of a step.
 pub fn event_names(events: Events) -> Vec<&'static str> {
     events.iter().map(Event::name).collect()

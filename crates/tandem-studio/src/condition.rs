@@ -5,7 +5,6 @@
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 use tandem_humans::{DrivenHuman, HumanInput};
 use tandem_io::{
@@ -13,10 +12,8 @@ use tandem_io::{
     solve_model,
 };
 use tandem_model::{DomainModel, Generative, GreedyRobot, Scenario};
-use tandem_pomdp::{Belief, BeliefError, Momdp, Policy};
-use tandem_sim::{
-    DomainView, DomainWorld, GenerativeWorld, Marginals, Outcome, SimError, Start, World,
-};
+use tandem_pomdp::{Momdp, Policy};
+use tandem_sim::{DomainWorld, GenerativeWorld, ScenarioWorld};
 use tandem_solvers::{Budget, Progress, SolverSpec, Spelling, TerminationReason};
 
 use crate::study::{ConditionSpec, RobotSpec, Study};
@@ -86,16 +83,16 @@ pub struct Condition {
 
 impl Condition {
     /// The world of an episode of this condition, with a human driven from outside.
-    pub fn world(&self) -> (Arena, HumanInput) {
+    pub fn world(&self) -> (ScenarioWorld<'static>, HumanInput) {
         let (human, input) = DrivenHuman::new();
         let arena = match &self.models {
-            Models::Enumerated { domain, momdp } => Arena::Enumerated(DomainWorld::new(
+            Models::Enumerated { domain, momdp } => ScenarioWorld::Domain(DomainWorld::new(
                 Arc::clone(domain),
                 Arc::clone(momdp),
                 Box::new(human),
             )),
             Models::Generative(g) => {
-                Arena::Generative(GenerativeWorld::new(Arc::clone(g), Box::new(human)))
+                ScenarioWorld::Generative(GenerativeWorld::new(Arc::clone(g), Box::new(human)))
             }
         };
         (arena, input)
@@ -107,81 +104,6 @@ impl Condition {
             Models::Enumerated { domain, .. } => domain.domain(),
             Models::Generative(g) => g.domain(),
         }
-    }
-}
-
-/// The world of a session: the enumerated or the generative one.
-pub enum Arena {
-    /// Over the MOMDP.
-    Enumerated(DomainWorld<'static>),
-    /// Over the generative model.
-    Generative(GenerativeWorld<'static>),
-}
-
-impl Arena {
-    /// The true observed part now.
-    pub fn state(&self) -> tandem_model::Observed {
-        match self {
-            Arena::Enumerated(w) => w.state(),
-            Arena::Generative(w) => w.state(),
-        }
-    }
-
-    fn inner(&self) -> &dyn World {
-        match self {
-            Arena::Enumerated(w) => w,
-            Arena::Generative(w) => w,
-        }
-    }
-
-    fn inner_mut(&mut self) -> &mut dyn World {
-        match self {
-            Arena::Enumerated(w) => w,
-            Arena::Generative(w) => w,
-        }
-    }
-}
-
-impl World for Arena {
-    fn discount(&self) -> f64 {
-        self.inner().discount()
-    }
-    fn reset(&mut self, rng: &mut ChaCha8Rng) -> std::result::Result<Start, SimError> {
-        self.inner_mut().reset(rng)
-    }
-    fn step(
-        &mut self,
-        action: usize,
-        rng: &mut ChaCha8Rng,
-    ) -> std::result::Result<Outcome, SimError> {
-        self.inner_mut().step(action, rng)
-    }
-    fn update(
-        &self,
-        belief: &Belief,
-        action: usize,
-        outcome: &Outcome,
-        out: &mut Vec<f64>,
-    ) -> std::result::Result<f64, BeliefError> {
-        self.inner().update(belief, action, outcome, out)
-    }
-    fn fallback_belief(&self, observed: usize) -> Belief {
-        self.inner().fallback_belief(observed)
-    }
-    fn view(&self) -> Option<DomainView> {
-        self.inner().view()
-    }
-    fn hidden_names(&self, observed: usize) -> Vec<String> {
-        self.inner().hidden_names(observed)
-    }
-    fn marginals(&self, belief: &Belief) -> Option<Marginals> {
-        self.inner().marginals(belief)
-    }
-    fn type_posterior(&self, belief: &Belief) -> Option<f64> {
-        self.inner().type_posterior(belief)
-    }
-    fn action_name(&self, action: usize) -> String {
-        self.inner().action_name(action)
     }
 }
 

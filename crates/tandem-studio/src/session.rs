@@ -13,7 +13,9 @@ use tandem_model::{Action, Event, Events};
 use tandem_pomdp::Belief;
 use tandem_sim::{Stepper, World};
 
-use crate::condition::{Arena, Condition};
+use tandem_sim::ScenarioWorld;
+
+use crate::condition::Condition;
 use crate::store::{Op, SavedParticipant, StepRow};
 use crate::study::{StepMode, Study};
 
@@ -28,7 +30,7 @@ pub struct Context<'a> {
 /// The episode being played.
 struct Live {
     condition: usize,
-    stepper: Stepper<Arena>,
+    stepper: Stepper<ScenarioWorld<'static>>,
     input: HumanInput,
     score: f64,
     started_ms: u64,
@@ -127,7 +129,7 @@ pub enum Refused {
 }
 
 /// The observed part of the world now, as traces record it.
-fn recorded_x(c: &Condition, arena: &Arena) -> RecordedX {
+fn recorded_x(c: &Condition, arena: &ScenarioWorld<'_>) -> RecordedX {
     RecordedX::of(c.domain(), arena.state())
 }
 
@@ -149,7 +151,7 @@ pub(crate) fn event_keys(events: Events) -> Vec<&'static str> {
 
 /// What the robot believes: over the objects the person may be heading for (`o0`, ...,
 /// `none`) and, with several human types, over the types.
-fn belief_json(arena: &Arena, belief: &Belief) -> Value {
+fn belief_json(arena: &ScenarioWorld<'_>, belief: &Belief) -> Value {
     let pairs = |v: Vec<(String, f64)>| -> Vec<Value> {
         v.into_iter()
             .map(|(name, p)| json!({ "name": name, "p": p }))
