@@ -14,8 +14,13 @@
 //!   those named) for N seconds each (default 60) with cargo-fuzz on stable (`-s none`),
 //!   starting from the seed corpora in `fuzz/seeds/`, and reports the executions per target
 //!   and in total.
+//! - `cargo xtask bench-search [--update] [--only NAME,...]`: the heuristic search on every
+//!   shared file and the domain's models, compared with `fixtures/search-baseline.json`
+//!   (see `bench_search.rs`); `--update` writes the baseline.
 //! - `cargo xtask lint`: `cargo fmt --check` and `cargo clippy -D warnings` over the
 //!   workspace, the checks every commit must pass.
+
+mod bench_search;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -40,6 +45,10 @@ tasks:
   fuzz [--seconds N] [TARGET...]
                         run every fuzz target (or those named) for N seconds each (default
                         60) and count executions
+  bench-search [--update] [--only NAME,...]
+                        the search's table (time to 10/5/1% and bounds after 1, 5, 10 and
+                        60 s per model) against fixtures/search-baseline.json; --update
+                        writes the baseline
   lint                  cargo fmt --check and cargo clippy -D warnings";
 
 fn main() -> ExitCode {
@@ -57,6 +66,7 @@ fn main() -> ExitCode {
             }
         },
         ["fuzz", rest @ ..] => fuzz_command(rest),
+        ["bench-search", rest @ ..] => bench_search::bench_search(&root(), rest),
         [] => {
             eprintln!("{USAGE}");
             ExitCode::from(2)

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use tandem_pomdp::hash::FastHasher;
 
 use super::SarsopStyleSearch;
-use super::node::{Child, Edge, NONE, Node};
+use super::node::{Child, Edge, NONE, Node, Tail};
 use crate::core::simplex::PackingLp;
 
 /// New nodes' bounds are computed in parallel when their work (support sizes times the
@@ -32,7 +32,7 @@ impl SarsopStyleSearch<'_> {
     /// models with corner trials: the tail costs up to its mass times the value's spread, so
     /// it shrinks with the gap, [`TAIL_MASS`] times the gap relative to the value at b0.
     pub(super) fn set_tail_mass(&mut self, lo0: f64, up0: f64) {
-        if self.corner_model() {
+        if self.tails_on {
             let scale = lo0.abs().max(up0.abs());
             let relative = if scale > 0.0 {
                 ((up0 - lo0).max(0.0) / scale).min(1.0)
@@ -201,7 +201,7 @@ impl SarsopStyleSearch<'_> {
             let first = self.children.len() as u32;
             for o in 0..branches.len() {
                 let ((xn, z), prob, bi, bp) = branches.get(o);
-                let tail = if self.corner_model() {
+                let tail = if self.tails_on {
                     self.truncate(xn as usize, bi, bp)
                 } else {
                     None
@@ -218,8 +218,8 @@ impl SarsopStyleSearch<'_> {
                         found
                     }
                     None => {
-                        if self.corner_model() {
-                            self.tails.push((1.0, 0.0));
+                        if self.tails_on {
+                            self.tails.push(Tail::WHOLE);
                         }
                         self.find_or_reserve(xn as usize, bi, bp)
                     }
@@ -251,11 +251,12 @@ impl SarsopStyleSearch<'_> {
     /// `tail_mass` (at least one entry kept), and the rest, renormalised, which it leaves in
     /// `kept_idx` and `kept_p`: b = (1 − δ) b_kept + Σ_tail b(y) e_y, so by convexity
     /// `V*(b) ≤ (1 − δ) V̄(b_kept) + Σ_tail b(y) c(y)` for any upper bound V̄ and corners c.
-    /// Returns (1 − δ, Σ_tail b(y) c(y)) with the corners as they are (they only fall, so the
-    /// sum stays a bound), or `None` where no entry is that small (b is kept whole). Observations as noisy as Hallway's leave every state a little
-    /// mass: without the tail, a point's ratio at another belief is set by entries of 1e-5,
-    /// and nodes barely share their beliefs.
-    pub(super) fn truncate(&mut self, x: usize, idx: &[u32], p: &[f64]) -> Option<(f64, f64)> {
+    /// Returns the child's [`Tail`] (1 − δ, Σ_tail b(y) c(y) with the corners as they are, and
+    /// the tail's entries, pushed to the arena, for the lower bound at b itself), or `None`
+    /// where no entry is that small (b is kept whole). Observations as noisy as Hallway's
+    /// leave every state a little mass: without the tail, a point's ratio at another belief
+    /// is set by entries of 1e-5, and nodes barely share their beliefs.
+    pub(super) fn truncate(&mut self, x: usize, idx: &[u32], p: &[f64]) -> Option<Tail> {
         if idx.len() < 2 || p.iter().all(|&q| q > self.tail_mass) {
             return None;
         }
@@ -280,17 +281,46 @@ impl SarsopStyleSearch<'_> {
         let mut tail_up = 0.0;
         self.kept_idx.clear();
         self.kept_p.clear();
+        let tail_first = self.tail_idx.len() as u32;
         let mut cuts = by_mass.iter().peekable();
         for (k, (&i, &q)) in idx.iter().zip(p).enumerate() {
             if cuts.peek() == Some(&&k) {
                 cuts.next();
                 tail_up += q * self.upper.corner(first + i as usize);
+                self.tail_idx.push(i);
+                self.tail_p.push(q);
             } else {
                 self.kept_idx.push(i);
                 self.kept_p.push(q / keep);
             }
         }
         self.by_mass = by_mass;
-        Some((keep, tail_up))
+        Some(Tail {
+            keep,
+            up: tail_up,
+            first: tail_first,
+            len: cut as u32,
+            ..Tail::WHOLE
+        })
     }
+}
+
+/// Whether the search leaves the smallest entries of posteriors to the corners on `model`
+/// (one of the models with corner trials): only where some observation is noisy (an
+/// observation probability strictly between 0 and 1). There a posterior's smallest entries
+/// are mostly the residue of unlikely observations, which the next observations spread
+/// again whatever was cut, and cutting them lets nodes share beliefs (Hallway after 60 s:
+/// gap 0.093 with tails, 0.128 without). Where every observation is certain given the state
+/// and action (Tag: the robot's cell, and whether the target is in it), a posterior is the
+/// predicted belief restricted to the states the observation allows, its smallest entries
+/// are where the target may really be, their mass grows back under the dynamics, and a
+/// subtree that rules them out plans for a world that is not there: on Tag the lower bound
+/// stalled at -6.95 after 60 s with tails, and is at -6.07 after 16 s without.
+pub(super) fn tails_pay(model: &tandem_pomdp::Momdp) -> bool {
+    (0..model.num_states()).any(|s| {
+        (0..model.num_actions()).any(|a| {
+            let (_, probs) = model.observations_after(s, a);
+            probs.iter().any(|&q| q > 0.0 && q < 1.0)
+        })
+    })
 }

@@ -64,7 +64,7 @@ use tandem_pomdp::hash::FastMap;
 use tandem_pomdp::{AlphaVectorPolicy, Momdp};
 
 use self::corners::CornerTrials;
-use self::node::{Child, Edge, Node};
+use self::node::{Child, Edge, Node, Tail};
 pub use self::settings::{SearchConfig, UnknownUpperBound, UpperBound};
 use crate::bounds::alpha_set::{AlphaSet, VectorId};
 use crate::bounds::sawtooth::Sawtooth;
@@ -142,9 +142,15 @@ pub struct SarsopStyleSearch<'m> {
     /// The most probability a new child's belief moves into the corners, on the models with
     /// corner trials (set before each trial).
     tail_mass: f64,
-    /// Per child (on the models with corner trials): the weight of its node's belief in the
-    /// outcome's posterior and the corners' value of the rest ([`SarsopStyleSearch::truncate`]).
-    tails: Vec<(f64, f64)>,
+    /// Per child (on the models with corner trials): what its posterior left to the corners
+    /// and the bounds at the posterior itself ([`Tail`], [`SarsopStyleSearch::truncate`]).
+    tails: Vec<Tail>,
+    /// Whether posteriors leave tails to the corners: on the models with corner trials whose
+    /// observations are noisy ([`graph::tails_pay`]).
+    tails_on: bool,
+    /// The entries the tails left to the corners (hidden value, posterior probability).
+    tail_idx: Vec<u32>,
+    tail_p: Vec<f64>,
     /// Scratch of [`SarsopStyleSearch::truncate`]: the kept belief and the entries' order.
     kept_idx: Vec<u32>,
     kept_p: Vec<f64>,
@@ -233,6 +239,9 @@ impl<'m> SarsopStyleSearch<'m> {
             order: Vec::new(),
             tail_mass: 0.0,
             tails: Vec::new(),
+            tails_on: false,
+            tail_idx: Vec::new(),
+            tail_p: Vec::new(),
             kept_idx: Vec::new(),
             kept_p: Vec::new(),
             by_mass: Vec::new(),
@@ -252,6 +261,7 @@ impl<'m> SarsopStyleSearch<'m> {
                 .map(|y| search.node_for(0, &[y], &[1.0]))
                 .collect();
             search.corners = Some(CornerTrials::new(nodes));
+            search.tails_on = graph::tails_pay(model);
         }
         Ok(search)
     }
@@ -324,6 +334,8 @@ impl Solver for SarsopStyleSearch<'_> {
                 + vec_bytes(&self.edges)
                 + vec_bytes(&self.children)
                 + vec_bytes(&self.tails)
+                + vec_bytes(&self.tail_idx)
+                + vec_bytes(&self.tail_p)
                 + map_bytes(&self.dedup)
                 + map_bytes(&self.expanded_of)
                 + self.expanded_of.values().map(vec_bytes).sum::<usize>()

@@ -6,6 +6,7 @@ use super::SarsopStyleSearch;
 use super::node::NONE;
 use super::settings::UpperBound;
 use crate::bounds::sawtooth::LP_MAX_SUPPORT;
+use crate::core::sparse::sparse_dot;
 
 impl SarsopStyleSearch<'_> {
     /// The FIB value of a sparse belief of x.
@@ -127,15 +128,51 @@ impl SarsopStyleSearch<'_> {
         node.up_epoch = epoch;
     }
 
-    /// The upper bound's share of child `c` in its action's value.
+    /// The upper bound's share of child `c` in its action's value: its probability times an
+    /// upper bound at its posterior.
     #[inline]
     pub(super) fn child_up(&self, c: usize) -> f64 {
         let child = self.children[c];
         let up = self.nodes[child.node as usize].up;
         match self.tails.get(c) {
-            Some(&(keep, tail)) => child.prob * (keep * up + tail),
+            Some(t) => child.prob * (t.keep * up + t.up),
             None => child.prob * up,
         }
+    }
+
+    /// The lower bound's share of child `c` in its action's value: its probability times a
+    /// lower bound at its posterior (its node's where the posterior was kept whole), as last
+    /// refreshed.
+    #[inline]
+    pub(super) fn child_lo(&self, c: usize) -> f64 {
+        let child = self.children[c];
+        match self.tails.get(c) {
+            Some(t) if t.len > 0 => child.prob * t.lo,
+            _ => child.prob * self.nodes[child.node as usize].lo,
+        }
+    }
+
+    /// Brings child `c`'s lower bound up to date: its node's, and where its posterior left a
+    /// tail, the node's vector α at the posterior itself, `keep · α·b_node + Σ_tail b(y) α(y)`
+    /// (a lower bound there, as every vector is everywhere), recomputed when the node's
+    /// vector changes.
+    pub(super) fn refresh_child_lower(&mut self, c: usize) {
+        let node = self.children[c].node;
+        self.refresh_lower(node);
+        let Some(&t) = self.tails.get(c).filter(|t| t.len > 0) else {
+            return;
+        };
+        let n = self.nodes[node as usize];
+        if t.lo_id == n.lo_id && t.lo > f64::NEG_INFINITY {
+            return;
+        }
+        let tail = t.first as usize..(t.first + t.len) as usize;
+        let alpha = self.lower.vector(n.x as usize, n.lo_id).1;
+        let lo_tail = sparse_dot(&self.tail_idx[tail.clone()], &self.tail_p[tail], alpha);
+        let t = &mut self.tails[c];
+        t.lo_id = n.lo_id;
+        t.lo_tail = lo_tail;
+        t.lo = t.keep * n.lo + lo_tail;
     }
 
     /// Q̲(b, a) and Q̄(b, a) of every action at expanded node n, into `q_lo` and `q_up`, with
@@ -149,12 +186,12 @@ impl SarsopStyleSearch<'_> {
             let (mut lo, mut up) = (0.0, 0.0);
             for c in e.first..e.first + e.len {
                 let child = self.children[c as usize];
-                self.refresh_lower(child.node);
+                self.refresh_child_lower(c as usize);
                 if !lazy {
                     self.refresh_upper(child.node);
                     self.refreshed += 1;
                 }
-                lo += child.prob * self.nodes[child.node as usize].lo;
+                lo += self.child_lo(c as usize);
                 up += self.child_up(c as usize);
             }
             self.q_lo[a] = e.reward + gamma * lo;

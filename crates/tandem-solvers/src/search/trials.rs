@@ -4,7 +4,7 @@
 use tandem_pomdp::first_best;
 
 use super::SarsopStyleSearch;
-use super::node::NONE;
+use super::node::{NONE, Tail};
 use crate::core::budget::{Budget, Stop};
 use crate::core::sparse::sparse_dot;
 
@@ -92,17 +92,20 @@ impl SarsopStyleSearch<'_> {
             let (mut lt, mut ut) = ((l_prime - e.reward) / gamma, (u_prime - e.reward) / gamma);
             for c in e.first..e.first + e.len {
                 if c != pick {
-                    let child = self.children[c as usize];
-                    let cn = &self.nodes[child.node as usize];
-                    lt -= child.prob * cn.lo;
+                    lt -= self.child_lo(c as usize);
                     ut -= self.child_up(c as usize);
                 }
             }
             let chosen = self.children[pick as usize];
-            let (keep, tail) = self.tails.get(pick as usize).copied().unwrap_or((1.0, 0.0));
+            // Targets at the posterior, turned into targets at the chosen node's belief.
+            let tail = self
+                .tails
+                .get(pick as usize)
+                .copied()
+                .unwrap_or(Tail::WHOLE);
             self.path.push(node);
-            target_lo = lt / chosen.prob;
-            target_up = (ut - chosen.prob * tail) / (chosen.prob * keep);
+            target_lo = (lt / chosen.prob - tail.lo_tail) / tail.keep;
+            target_up = (ut / chosen.prob - tail.up) / tail.keep;
             node = chosen.node;
             threshold = next_threshold;
         }
