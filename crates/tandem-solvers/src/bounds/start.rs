@@ -21,7 +21,8 @@
 //!   And the best blind policy's values, `V_a ← max(V_a, R_a + γ T_a V_a)` from
 //!   `min_s R(s, a) / (1 - γ)`.
 //!
-//! Each table is swept in place in decreasing state order ([`Pass::Ordered`]): states are
+//! Each table is swept in place in decreasing state order (as
+//! [`Pass::Ordered`](crate::core::sweep::Pass::Ordered) does): states are
 //! numbered as a breadth-first search from the start finds them, so values flow mostly from
 //! higher numbers to lower ones (on `paper` the MDP takes 45 sweeps to 1e-9 in this order, 53
 //! in increasing order). Absorbing states (every action leads back with probability 1: the
@@ -55,7 +56,7 @@ use crate::bounds::fib::fib_backup;
 use crate::bounds::{START_MAX_SWEEPS, margin};
 use crate::core::branches::Dynamics;
 use crate::core::budget::Budget;
-use crate::core::sweep::{MdpArrays, Pass, sweep_entries_in};
+use crate::core::sweep::MdpArrays;
 
 /// The tolerance of the starting tables of small models, relative to the value scale.
 pub(crate) const START_EXACT: f64 = 1e-12;
@@ -71,6 +72,13 @@ pub(crate) const BLIND_BESIDE_POLICY: f64 = 1e5;
 /// How much coarser the observed-part policies' tolerance is on models above
 /// [`START_EXACT_TRANSITIONS`].
 pub(crate) const POLICY_COARSER: f64 = 1e4;
+
+/// States between two looks at the budget within a sweep of a starting table (a look is an
+/// atomic load and a clock read), so that a deadline or Ctrl-C stops the set-up within a
+/// small fraction of a second even where one sweep takes seconds; every table but the MDP's
+/// is a bound after every backup (each moves only towards its fixed point from its side), so
+/// a sweep may stop anywhere.
+pub(crate) const CHECK_EVERY: usize = 4096;
 
 /// The most observed-part policies the lower bound starts from (one per position of a
 /// hidden value, the first ones): each takes a value per state.
@@ -143,31 +151,49 @@ impl Tables<'_> {
         r / (1.0 - self.model.discount())
     }
 
-    /// Sweeps `table` with `backup` until a sweep changes no entry by more than `tolerance`,
-    /// at most [`START_MAX_SWEEPS`] times, asking the budget before every sweep but the
-    /// first; the number of sweeps and the last sweep's change.
+    /// Sweeps `table` with `backup` in place, in decreasing state order, until a sweep changes
+    /// no entry by more than `tolerance`, at most [`START_MAX_SWEEPS`] times, asking the
+    /// budget every [`CHECK_EVERY`] states (from the first): the number of complete sweeps,
+    /// the last complete sweep's change, and whether it ended by itself (`false`: the budget
+    /// stopped it, perhaps within a sweep). The backups are those of
+    /// [`sweep_entries_in`](crate::core::sweep::sweep_entries_in)'s ordered pass, in the same
+    /// order.
     fn iterate<S: Default>(
         &self,
-        table: &mut Vec<f64>,
+        table: &mut [f64],
         tolerance: f64,
-        backup: impl Fn(&[f64], usize, &mut S) -> f64 + Sync,
-    ) -> (u64, f64) {
-        let mut unused = Vec::new();
+        backup: impl Fn(&[f64], usize, &mut S) -> f64,
+    ) -> (u64, f64, bool) {
+        let width = table.len() / self.order.len().max(1);
         let mut sweeps = 0;
         let mut change = f64::INFINITY;
-        while sweeps < START_MAX_SWEEPS && !(sweeps > 0 && self.budget.stop().is_some()) {
-            change = sweep_entries_in(table, &mut unused, Pass::Ordered(&self.order), &backup);
+        while sweeps < START_MAX_SWEEPS {
+            let mut scratch = S::default();
+            let mut residual = 0.0f64;
+            for (k, &s) in self.order.iter().enumerate() {
+                if k % CHECK_EVERY == 0 && self.budget.stop().is_some() {
+                    return (sweeps, change, false);
+                }
+                let s = s as usize;
+                for r in s * width..(s + 1) * width {
+                    let new = backup(table, r, &mut scratch);
+                    residual = residual.max((new - table[r]).abs());
+                    table[r] = new;
+                }
+            }
+            change = residual;
             sweeps += 1;
             if change <= tolerance {
                 break;
             }
         }
-        (sweeps, change)
+        (sweeps, change, true)
     }
 
     /// The MDP's values from 0, raised by their margin: above the MDP's fixed point (a
     /// Gauss-Seidel sweep is a γ-contraction too), hence above FIB's; exact at absorbing
-    /// states.
+    /// states. Stopped by the budget before a complete sweep met the tolerance, the largest
+    /// reward forever instead (at every state but the absorbing ones).
     fn mdp_values(&self) -> (Vec<f64>, u64) {
         let (model, mdp, fixed) = (self.model, &self.mdp, &self.fixed);
         let best = |s: usize| {
@@ -178,9 +204,23 @@ impl Tables<'_> {
         let mut v: Vec<f64> = (0..model.num_states())
             .map(|s| if fixed[s] { self.forever(best(s)) } else { 0.0 })
             .collect();
-        let (sweeps, change) = self.iterate(&mut v, self.tolerance, |v, s, _: &mut ()| {
-            if fixed[s] { v[s] } else { mdp.backup(s, v) }
-        });
+        let (sweeps, change, finished) =
+            self.iterate(&mut v, self.tolerance, |v, s, _: &mut ()| {
+                if fixed[s] { v[s] } else { mdp.backup(s, v) }
+            });
+        if !finished {
+            // Values iterated from 0 are a bound only once raised by a complete sweep's
+            // margin: stopped, take the largest reward forever, an upper bound everywhere.
+            let top = (0..model.num_states())
+                .map(best)
+                .fold(f64::NEG_INFINITY, f64::max);
+            for (s, v) in v.iter_mut().enumerate() {
+                if !fixed[s] {
+                    *v = self.forever(top);
+                }
+            }
+            return (v, sweeps);
+        }
         let m = margin(model.discount(), change);
         for (s, v) in v.iter_mut().enumerate() {
             if !fixed[s] {
@@ -191,7 +231,7 @@ impl Tables<'_> {
     }
 
     /// FIB's table from QMDP's (`q`, from values above the MDP's fixed point), downwards.
-    fn fib(&self, q: &mut Vec<f64>) -> u64 {
+    fn fib(&self, q: &mut [f64]) -> u64 {
         let n_a = self.model.num_actions();
         let d = Dynamics::new(self.model);
         let fixed = &self.fixed;
@@ -221,7 +261,7 @@ impl Tables<'_> {
                 self.forever(if fixed[s] { model.reward(s, a) } else { low })
             })
             .collect();
-        let (sweeps, _) = self.iterate(&mut v, tolerance, |v, s, _: &mut ()| {
+        let (sweeps, _, _) = self.iterate(&mut v, tolerance, |v, s, _: &mut ()| {
             if fixed[s] {
                 v[s]
             } else {
@@ -252,7 +292,7 @@ impl Tables<'_> {
                 })
             })
             .collect();
-        let (sweeps, _) = self.iterate(&mut v, tolerance, |v, r, _: &mut ()| {
+        let (sweeps, _, _) = self.iterate(&mut v, tolerance, |v, r, _: &mut ()| {
             let (s, a) = (r / n_a, r % n_a);
             if fixed[s] {
                 v[r]
@@ -315,7 +355,8 @@ fn position_policies(model: &Momdp, q: &[f64]) -> Vec<Vec<u32>> {
 
 /// The starting bounds of `model`, each table iterated to the tolerance the module
 /// documentation describes (`precision` of the value scale on large models) or until
-/// `budget` says stop (after its first sweep; each is a bound after every sweep).
+/// `budget` says stop (it is asked every [`CHECK_EVERY`] states, from the first: each table
+/// is a bound whenever it stops, the MDP's through its fallback).
 pub(crate) fn search_start(model: &Momdp, precision: f64, budget: &Budget) -> StartBounds {
     let n_a = model.num_actions();
     let relative = if model.num_transitions() <= START_EXACT_TRANSITIONS {

@@ -28,22 +28,18 @@ pub enum Sweep {
 /// residual is a maximum).
 const JACOBI_CHUNK: usize = 2048;
 
-/// The order in which one sweep of [`sweep_entries_in`] visits the entries: a [`Sweep`], or
-/// Gauss-Seidel in a given order.
+/// The order in which one sweep of [`sweep_entries_in`] visits the entries: a [`Sweep`]. (The
+/// search's starting tables sweep in their own order, asking the budget within a sweep:
+/// `bounds/start.rs`.)
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Pass<'a> {
+pub(crate) enum Pass {
     /// In place, entries in increasing order ([`Sweep::GaussSeidel`]).
     Forward,
-    /// In place, the entries of the states in this order: with `n` states listed and a
-    /// table of `n * k` entries, state s's entries `s * k..(s + 1) * k` in turn. A sweep in
-    /// an order where states come after those they lead to carries values back through the
-    /// whole table at once, where the other orders move them a few steps per sweep.
-    Ordered(&'a [u32]),
     /// From the previous sweep's values only, in parallel over fixed chunks ([`Sweep::Jacobi`]).
     Jacobi,
 }
 
-impl From<Sweep> for Pass<'_> {
+impl From<Sweep> for Pass {
     fn from(sweep: Sweep) -> Self {
         match sweep {
             Sweep::GaussSeidel => Pass::Forward,
@@ -93,7 +89,7 @@ where
 pub(crate) fn sweep_entries_in<S, F>(
     table: &mut Vec<f64>,
     next: &mut Vec<f64>,
-    pass: Pass<'_>,
+    pass: Pass,
     backup: F,
 ) -> f64
 where
@@ -103,18 +99,6 @@ where
     let len = table.len();
     match pass {
         Pass::Forward => gauss_seidel(table, 0..len, &backup),
-        Pass::Ordered(order) => {
-            let width = if order.is_empty() {
-                0
-            } else {
-                len / order.len()
-            };
-            debug_assert_eq!(width * order.len(), len);
-            let entries = order
-                .iter()
-                .flat_map(|&s| s as usize * width..(s as usize + 1) * width);
-            gauss_seidel(table, entries, &backup)
-        }
         Pass::Jacobi => {
             if next.len() != table.len() {
                 *next = vec![0.0; table.len()];

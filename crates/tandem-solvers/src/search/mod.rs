@@ -59,6 +59,9 @@ mod settings;
 mod sweeps;
 mod trials;
 
+#[cfg(test)]
+mod tests;
+
 use serde::{Deserialize, Serialize};
 use tandem_pomdp::hash::FastMap;
 use tandem_pomdp::{AlphaVectorPolicy, Momdp};

@@ -14,6 +14,7 @@ mod pomcp;
 mod properties;
 mod qmdp;
 mod search;
+mod search_exact;
 mod start_bounds;
 mod upper_bounds;
 mod value_iteration;

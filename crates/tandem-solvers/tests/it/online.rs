@@ -1,14 +1,16 @@
 //! `online`, the belief-tree search with exact branching: on Tiger it listens at b0 and
 //! opens the door away from the tiger once it heard it twice on one side; a budget of
 //! simulations fixes the plan whatever the RNG; a decision keeps to its time, its interrupt
-//! flag and its memory ceiling and still acts; bad settings are refused; and the explicit
-//! model it plans on lists exactly the MOMDP's own outcomes.
+//! flag and its memory ceiling and still acts (counts and reasons; no clock); its estimate
+//! at b0 lies between the search's lower bound and FIB on every shared file and falls as
+//! the simulations grow; its Tiger policy's return, through the exact dynamic programming,
+//! is within 3% of the optimum; bad settings are refused; and the explicit model it plans
+//! on lists exactly the MOMDP's own outcomes.
 
 use crate::common;
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use std::time::{Duration, Instant};
 
 use common::{random_sparse, tiger};
 use rand_chacha::ChaCha8Rng;
@@ -68,13 +70,10 @@ fn a_budget_of_simulations_fixes_the_plan_whatever_the_rng() {
 }
 
 #[test]
-fn a_time_budget_plans_for_its_milliseconds_and_a_stop_is_seen_at_once() {
-    let p = planner(OnlineConfig::new(DecisionBudget::Time { millis: 40 }));
-    let started = Instant::now();
+fn a_time_budget_plans_until_its_time_is_spent_and_an_interrupt_stops_it_at_once() {
+    // Counts and reasons only: how long a decision takes belongs to the benchmarks.
+    let p = planner(OnlineConfig::new(DecisionBudget::Time { millis: 20 }));
     let plan = p.plan(&belief(0.5), &mut rng(1));
-    let took = started.elapsed();
-    assert!(took >= Duration::from_millis(40), "{took:?}");
-    assert!(took < Duration::from_secs(1), "{took:?}");
     assert!(plan.simulations > 0);
     // Spending its time is what a time budget is for, not an early stop.
     assert_eq!(plan.stopped, None);
@@ -83,11 +82,90 @@ fn a_time_budget_plans_for_its_milliseconds_and_a_stop_is_seen_at_once() {
     let flag = Arc::new(AtomicBool::new(true));
     let p = planner(OnlineConfig::simulations(100_000_000))
         .with_budget(Budget::unlimited().with_interrupt(flag));
-    let started = Instant::now();
     let plan = p.plan(&belief(0.5), &mut rng(1));
-    assert!(started.elapsed() < Duration::from_secs(1));
     assert_eq!(plan.stopped, Some(Stop::Interrupted));
+    assert!(plan.simulations < 1000, "{}", plan.simulations);
     assert!(plan.action < 3);
+}
+
+/// Online's estimate at b0 of `model` with `simulations` per decision (seed 4).
+fn estimate(model: &Arc<Momdp>, simulations: u32) -> f64 {
+    let mut settings = OnlineSettings::new(OnlineConfig::simulations(simulations));
+    settings.seed = 4;
+    let spec = SolverSpec::new(SolverKind::Online(settings));
+    common::run_spec(&spec, model).report.value_b0
+}
+
+#[test]
+fn on_every_shared_file_its_estimate_lies_between_the_searchs_lower_bound_and_fib_and_falls() {
+    // Its leaves take FIB's value and its backups are exact, so the estimate is at most FIB
+    // and, where the tree has looked at every action, at least the optimum.
+    let mut files = 0;
+    for r in tandem_testkit::REFERENCES
+        .iter()
+        .filter(|r| r.discount < 1.0)
+    {
+        let Some(path) = tandem_testkit::shared_pomdp(r.file) else {
+            return;
+        };
+        let model =
+            Arc::new(tandem_pomdp::parse_pomdp(&std::fs::read_to_string(path).unwrap()).unwrap());
+        let fib = common::run_spec(&common::spec("fib"), &model)
+            .report
+            .value_b0;
+        let search = common::run_spec(
+            &common::spec("sarsop")
+                .with_target(tandem_solvers::Target::Gap(0.0))
+                .max_iterations(100),
+            &model,
+        );
+        let lower = search.report.lower_b0.unwrap();
+        let estimates: Vec<f64> = [100, 1000, 4000]
+            .iter()
+            .map(|&n| estimate(&model, n))
+            .collect();
+        // Online's own FIB table is iterated to its own precision (and shifted by its margin):
+        // within a millionth of the value of the catalog's.
+        let tol = 1e-6 * (1.0 + fib.abs());
+        for &e in &estimates {
+            assert!(
+                lower <= e + tol && e <= fib + tol,
+                "{}: estimates {estimates:?} outside [{lower}, {fib}]",
+                r.file
+            );
+        }
+        assert!(
+            estimates.windows(2).all(|w| w[1] <= w[0] + tol),
+            "{}: the estimate rose with the simulations: {estimates:?}",
+            r.file
+        );
+        files += 1;
+    }
+    assert!(files >= 8, "{files} files");
+}
+
+#[test]
+fn on_tiger_its_return_through_the_exact_dynamic_programming_is_within_three_percent_of_the_optimum()
+ {
+    // Online's action after d net hears on the left (d = 0 at b0), for every d twenty steps
+    // can reach; the return of that stationary policy over 20 steps from b0, computed
+    // exactly, against the optimum over 20 steps (11.88; online plans for the discounted
+    // infinite horizon, and its policy's 20-step return is 11.64, 2.1% below).
+    let p = planner(OnlineConfig::simulations(300));
+    let actions: Vec<usize> = (-20..=20)
+        .map(|d| p.action(&belief(tandem_testkit::tiger_left(d)), &mut rng(1)))
+        .collect();
+    let policy = |d: i32| {
+        let mut row = [0.0; 3];
+        row[actions[(d.clamp(-20, 20) + 20) as usize]] = 1.0;
+        row
+    };
+    let value = tandem_testkit::tiger_value_of(20, &policy);
+    let optimum = tandem_testkit::tiger_optimum(20);
+    assert!(
+        value >= optimum - 0.03 * optimum.abs() && value <= optimum + 1e-9,
+        "online's return {value}, the optimum {optimum}"
+    );
 }
 
 #[test]
