@@ -4,32 +4,12 @@
 use std::path::PathBuf;
 use std::str::FromStr;
 
-use clap::builder::PossibleValuesParser;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use tandem_humans::HumanKind;
-use tandem_solvers::{SolverKind, UpperBound};
+use tandem_pomdp::parse_bytes;
+use tandem_solvers::{Target, parse_target_gap};
 
-use crate::load::parse_bytes;
 use crate::progress::ProgressMode;
-
-/// The sweep order of value iteration.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum SweepArg {
-    /// In place, states in order (sequential).
-    GaussSeidel,
-    /// From the previous sweep's values, in parallel.
-    Jacobi,
-}
-
-/// What POMCP takes from the model beyond its sampled steps.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum RolloutArg {
-    /// Exact expected rewards, and the model's actions and values in rollouts (its bounds,
-    /// for a .pomdp file).
-    Model,
-    /// Sampled rewards, uniform random rollouts, 0 after the last step (the paper's).
-    Uniform,
-}
 
 /// The hand-written robots `simulate` and `watch` can run instead of a policy file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -56,14 +36,9 @@ pub enum PolicyFormat {
 }
 
 /// The gap at b0 at which the heuristic search stops: absolute, or relative to the lower
-/// bound (written with a `%`).
+/// bound (written with a `%`), as the catalog's [`parse_target_gap`] reads it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum TargetGap {
-    /// `upper - lower` at most this.
-    Absolute(f64),
-    /// `(upper - lower) / |lower|` at most this fraction.
-    Relative(f64),
-}
+pub struct TargetGap(pub Target);
 
 /// A target gap that is not a non-negative number (with an optional `%`).
 #[derive(Clone, Debug, thiserror::Error)]
@@ -74,20 +49,9 @@ impl FromStr for TargetGap {
     type Err = BadGap;
 
     fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        let t = s.trim();
-        let (number, relative) = match t.strip_suffix('%') {
-            Some(n) => (n.trim(), true),
-            None => (t, false),
-        };
-        let v: f64 = number.parse().map_err(|_| BadGap(s.to_string()))?;
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(BadGap(s.to_string()));
-        }
-        Ok(if relative {
-            TargetGap::Relative(v / 100.0)
-        } else {
-            TargetGap::Absolute(v)
-        })
+        parse_target_gap(s)
+            .map(TargetGap)
+            .map_err(|_| BadGap(s.to_string()))
     }
 }
 
@@ -142,7 +106,7 @@ pub enum Command {
     /// Show a model's sizes, and for a scenario a drawing of its grid.
     Info(InfoArgs),
     /// Solve a model and write the policy to a file.
-    Solve(SolveArgs),
+    Solve(Box<SolveArgs>),
     /// Simulate a policy for many episodes and report every metric with its 95% interval.
     Simulate(SimulateArgs),
     /// The paper's experiment in one command: solve with QMDP, MMDP and the belief-MDP, and
@@ -157,7 +121,7 @@ pub enum Command {
     ExportPolicy(ExportPolicyArgs),
     /// Fit human types to recorded episodes (`simulate --traces`) and write them as a
     /// scenario's `[[human_types]]`.
-    Fit(crate::fit::FitArgs),
+    Fit(crate::commands::FitArgs),
 }
 
 /// Flags shared by the commands that build a model.
@@ -194,14 +158,10 @@ pub struct SolveArgs {
     #[arg(long, value_name = "M")]
     pub resolution: Option<u32>,
     /// Stop when the residual is at most this: the largest change of a value in a sweep (for
-    /// pbvi and perseus, at a belief point; for exact, anywhere on the belief simplex).
-    #[arg(
-        long,
-        value_name = "E",
-        default_value_t = 1e-6,
-        allow_negative_numbers = true
-    )]
-    pub epsilon: f64,
+    /// pbvi and perseus, at a belief point; for exact, anywhere on the belief simplex); every
+    /// solver but sarsop, which stops at --target-gap [default: 1e-6].
+    #[arg(long, value_name = "E", allow_negative_numbers = true)]
+    pub epsilon: Option<f64>,
     /// Stop after this many seconds with the best policy so far.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub time_limit: Option<f64>,
@@ -210,8 +170,8 @@ pub struct SolveArgs {
     pub max_iterations: Option<u64>,
     /// Sweep order of value iteration: gauss-seidel (in place) or jacobi (parallel)
     /// [default: gauss-seidel].
-    #[arg(long, value_name = "KIND", value_enum, hide_possible_values = true)]
-    pub sweep: Option<SweepArg>,
+    #[arg(long, value_name = "KIND")]
+    pub sweep: Option<String>,
     /// Worker threads for parallel sweeps [default: all cores].
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
@@ -230,12 +190,7 @@ pub struct SolverArgs {
     /// The solver: qmdp, mmdp (scenarios only), belief-mdp, fib, blind, pbvi, perseus,
     /// sarsop, exact (tiny models only), pomcp or online (both plan online when simulated,
     /// and never enumerate a scenario) or value-iteration.
-    #[arg(
-        long,
-        value_name = "NAME",
-        value_parser = PossibleValuesParser::new(SolverKind::NAMES),
-        hide_possible_values = true
-    )]
+    #[arg(long, value_name = "NAME")]
     pub solver: String,
     /// The seed of pbvi's and perseus's exploration and of pomcp's and online's estimate at
     /// b0 [default: 0].
@@ -251,7 +206,7 @@ pub struct SolverArgs {
     /// sarsop: the upper bound between its belief points, sawtooth or lp (linear
     /// programming where a belief has at most 16 non-zero entries) [default: sawtooth].
     #[arg(long, value_name = "KIND")]
-    pub upper: Option<UpperBound>,
+    pub upper: Option<String>,
     /// pomcp and online: simulations per decision, the same plan for the same seed
     /// [default: 1000].
     #[arg(long, value_name = "N", conflicts_with = "time_per_step")]
@@ -273,8 +228,8 @@ pub struct SolverArgs {
     pub rollout_depth: Option<u32>,
     /// pomcp: model (the model's exact expected rewards, its actions and values in
     /// rollouts) or uniform (sampled rewards, random rollouts) [default: model].
-    #[arg(long, value_name = "KIND", value_enum, hide_possible_values = true)]
-    pub rollout: Option<RolloutArg>,
+    #[arg(long, value_name = "KIND")]
+    pub rollout: Option<String>,
     /// The UCB1 exploration constant; pomcp: absolute [default: (max R - min R) / 10 of the
     /// model]; online: relative to max R - min R [default: 0.1].
     #[arg(long, value_name = "C", allow_negative_numbers = true)]

@@ -2,8 +2,7 @@
 //! from numpy arrays; their sizes, names and tables as numpy arrays; writing and pickling
 //! through tandem's own formats.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayLike3, PyArrayMethods};
@@ -15,11 +14,8 @@ use tandem_pomdp::{Momdp, Names};
 use crate::arrays::{self, RawRows, Tables};
 use crate::belief::Belief;
 use crate::error::{Failure, error};
-use crate::load::{self, Loaded, Source};
-
-/// How large a model (or what a solver grows) may be when no `max_memory` is given: the
-/// command line's default, `--max-memory 8G`.
-pub const DEFAULT_MAX_BYTES: u64 = 8_000_000_000;
+use crate::load::{self, Loaded, Source, max_bytes};
+use tandem_io::Output;
 
 /// A POMDP, or the arranging-objects mission as a mixed-observability POMDP (MOMDP): states
 /// (x, y) with x seen and y hidden. Load one with `tandem.load`, build one with
@@ -30,6 +26,8 @@ pub struct Model {
     pub(crate) domain: Option<Arc<DomainModel>>,
     pub(crate) label: String,
     pub(crate) source: Source,
+    /// The file the model was read from: no `save` may replace it.
+    pub(crate) file: Option<PathBuf>,
     fingerprint: OnceLock<u64>,
 }
 
@@ -40,6 +38,7 @@ impl Model {
             domain: loaded.domain,
             label: loaded.label,
             source: loaded.source,
+            file: loaded.file,
             fingerprint: OnceLock::new(),
         }
     }
@@ -53,6 +52,26 @@ impl Model {
     pub(crate) fn same_as(&self, other: &Model) -> bool {
         Arc::ptr_eq(&self.momdp, &other.momdp)
             || self.fingerprint_value() == other.fingerprint_value()
+    }
+
+    /// The model as `tandem-io` holds it, for the code every front end shares (cheap: the
+    /// model is shared, not copied).
+    pub(crate) fn io_model(&self) -> tandem_io::Model {
+        match &self.domain {
+            Some(domain) => tandem_io::Model::Scenario {
+                label: self.label.clone(),
+                domain: Arc::clone(domain),
+                momdp: Arc::clone(&self.momdp),
+            },
+            None => tandem_io::Model::Pomdp {
+                label: self.label.clone(),
+                momdp: Arc::clone(&self.momdp),
+                pomdpx: match &self.source {
+                    Source::Pomdpx(text) => Some(Arc::clone(text)),
+                    _ => None,
+                },
+            },
+        }
     }
 
     /// The model's text in `format` (`pomdp`, `pomdpx` or `toml`).
@@ -174,23 +193,6 @@ fn csr<'py>(py: Python<'py>, rows: &tandem_pomdp::SparseRows, cols: usize) -> Cs
     }
 }
 
-/// The bytes a `max_memory` argument allows: an int, or a size such as "500M" or "8G".
-pub fn max_bytes(arg: Option<&Bound<'_, PyAny>>) -> PyResult<u64> {
-    let Some(arg) = arg else {
-        return Ok(DEFAULT_MAX_BYTES);
-    };
-    if let Ok(n) = arg.extract::<u64>() {
-        if n == 0 {
-            return Err(error("max_memory must be a positive size"));
-        }
-        return Ok(n);
-    }
-    let s: String = arg
-        .extract()
-        .map_err(|_| error("max_memory must be a number of bytes or a size such as \"8G\""))?;
-    tandem_pomdp::parse_bytes(&s).map_err(error)
-}
-
 /// Loads a model: an embedded scenario (`"paper"`, `"grid-3"` ... `"grid-12"`), a scenario
 /// TOML file, a `.pomdp` file or a `.pomdpx` file; what the `tandem` command accepts as a
 /// MODEL. Files whose model would take more than `max_memory` bytes (an int, or a size
@@ -206,8 +208,8 @@ pub fn load_model(
 ) -> PyResult<Model> {
     let limit = max_bytes(max_memory)?;
     let spec = name_or_path.to_string_lossy().into_owned();
-    // Parsing and building can take seconds; other Python threads run meanwhile.
-    let loaded = py.detach(|| load::load(&spec, limit))?;
+    // Reading, parsing and building can take seconds: off the GIL, stopped by Ctrl-C.
+    let loaded = load::interruptibly(py, limit, &spec, |limits| load::load(&spec, limits))?;
     Ok(Model::from_loaded(loaded))
 }
 
@@ -221,18 +223,17 @@ pub fn _restore_model(
     label: &str,
     fingerprint: u64,
 ) -> PyResult<Model> {
-    let loaded = py.detach(|| match kind {
-        "scenario" => load::from_toml_text(text, label, u64::MAX),
-        "pomdpx" => load::from_pomdpx_text(text, label, u64::MAX),
-        "pomdp" | "arrays" => load::from_pomdp_text(text, label, u64::MAX).map(|mut l| {
-            if kind == "arrays" {
-                l.source = Source::Arrays;
-            }
-            l
-        }),
-        other => Err(Failure::new(format!(
-            "a pickled model of unknown kind `{other}`"
-        ))),
+    // The command line's default limit: a pickle that declares billions of states is
+    // refused as `from_pomdp` refuses its text, never allocated.
+    let loaded = load::interruptibly(py, tandem_io::DEFAULT_MAX_BYTES, label, |limits| {
+        let kind = if kind == "arrays" { "pomdp" } else { kind };
+        load::from_text(kind, text, label, limits)
+    })
+    .map(|mut l| {
+        if kind == "arrays" {
+            l.source = Source::Arrays;
+        }
+        l
     })?;
     let model = Model::from_loaded(loaded);
     if model.fingerprint_value() != fingerprint {
@@ -270,8 +271,10 @@ pub fn index_of(names: &Names, arg: &Bound<'_, PyAny>, what: &str) -> PyResult<u
 }
 
 /// A table argument of `from_arrays`: dense, or compressed sparse rows.
-enum TableArg {
-    Dense(Vec<f64>, [usize; 3]),
+enum TableArg<'py> {
+    /// A dense array, read in place (never copied: a broadcast array of 10^10 entries
+    /// takes no memory in numpy and must take none here).
+    Dense(PyArrayLike3<'py, f64, AllowTypeChange>, [usize; 3]),
     Sparse(RawRows, Option<usize>),
 }
 
@@ -302,7 +305,12 @@ fn float_array(arg: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
 /// Reads T or O: a scipy sparse matrix (or anything with `indptr`, `indices`, `data`, such
 /// as `tandem.CSR`), a tuple `(data, indices, indptr)` as scipy's constructor takes, or a
 /// dense array-like of three dimensions.
-fn table_arg(py: Python<'_>, table: &str, arg: &Bound<'_, PyAny>) -> PyResult<TableArg> {
+fn table_arg<'py>(
+    py: Python<'py>,
+    table: &str,
+    arg: &Bound<'py, PyAny>,
+    max_bytes: u64,
+) -> PyResult<TableArg<'py>> {
     let mut arg = arg.clone();
     if arg.hasattr("tocsr")? && !arg.hasattr("indptr")? {
         arg = arg.call_method0("tocsr")?;
@@ -341,15 +349,29 @@ fn table_arg(py: Python<'_>, table: &str, arg: &Bound<'_, PyAny>) -> PyResult<Ta
              tuple (data, indices, indptr)"
         ))
     })?;
-    let view = dense.as_array();
-    let (a, b, c) = view.dim();
-    Ok(TableArg::Dense(view.iter().copied().collect(), [a, b, c]))
+    let (a, b, c) = dense.as_array().dim();
+    check_dense(table, &[a, b, c], max_bytes)?;
+    Ok(TableArg::Dense(dense, [a, b, c]))
 }
 
-fn dense_to_rows(values: Vec<f64>, shape: [usize; 3]) -> tandem_pomdp::SparseRows {
-    let view = numpy::ndarray::ArrayView3::from_shape(shape, &values)
-        .expect("the shape is the array's own");
-    arrays::dense_rows(view)
+/// Refuses, before reading it, a dense table whose entries as float64 would take more than
+/// the limit (a model built from it holds at least its non-zero entries, and reading it
+/// visits them all).
+fn check_dense(table: &str, shape: &[usize], max_bytes: u64) -> PyResult<()> {
+    let entries = shape
+        .iter()
+        .try_fold(1u64, |n, &d| n.checked_mul(d as u64))
+        .unwrap_or(u64::MAX);
+    let bytes = entries.saturating_mul(8);
+    if bytes > max_bytes {
+        return Err(error(format!(
+            "{table} has shape {shape:?}: {entries} entries, {} as float64, more than the limit \
+             of {} (raise it with max_memory=, or give the table as sparse rows)",
+            tandem_pomdp::Bytes(bytes),
+            tandem_pomdp::Bytes(max_bytes)
+        )));
+    }
+    Ok(())
 }
 
 #[pymethods]
@@ -369,7 +391,7 @@ impl Model {
     /// are renormalised); a bad number raises `tandem.Error` naming its state, action and
     /// observation.
     #[staticmethod]
-    #[pyo3(signature = (transitions, observations, rewards, discount, start, *, states = None, actions = None, observation_names = None, name = None))]
+    #[pyo3(signature = (transitions, observations, rewards, discount, start, *, states = None, actions = None, observation_names = None, name = None, max_memory = None))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
         py: Python<'_>,
@@ -382,8 +404,11 @@ impl Model {
         actions: Option<Vec<String>>,
         observation_names: Option<Vec<String>>,
         name: Option<String>,
+        max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Model> {
+        let limit = max_bytes(max_memory)?;
         let (n_s, n_a) = rewards.as_array().dim();
+        check_dense("R", &[n_s, n_a], limit)?;
         if n_s == 0 || n_a == 0 {
             return Err(error(format!(
                 "R has shape ({n_s}, {n_a}); a model needs at least one state and one action"
@@ -391,18 +416,18 @@ impl Model {
         }
         let rewards: Vec<f64> = rewards.as_array().iter().copied().collect();
         let start = start.as_array().to_vec();
-        let t = table_arg(py, "T", transitions)?;
-        let o = table_arg(py, "O", observations)?;
+        let t = table_arg(py, "T", transitions, limit)?;
+        let o = table_arg(py, "O", observations, limit)?;
         let row_name = |r: usize| format!("s={}, a={}", r / n_a, r % n_a);
         let transitions = match t {
-            TableArg::Dense(values, shape) => {
+            TableArg::Dense(dense, shape) => {
                 if shape != [n_a, n_s, n_s] {
                     return Err(error(format!(
                         "T has shape {shape:?}; with R of shape (S, A) = ({n_s}, {n_a}) it must \
                          be (A, S, S) = [{n_a}, {n_s}, {n_s}], indexed [a, s, s']"
                     )));
                 }
-                dense_to_rows(values, shape)
+                arrays::dense_rows(dense.as_array())
             }
             TableArg::Sparse(raw, cols) => {
                 if let Some(c) = cols
@@ -416,7 +441,7 @@ impl Model {
             }
         };
         let (observation_rows, n_z) = match o {
-            TableArg::Dense(values, shape) => {
+            TableArg::Dense(dense, shape) => {
                 if shape[0] != n_a || shape[1] != n_s || shape[2] == 0 {
                     return Err(error(format!(
                         "O has shape {shape:?}; with R of shape (S, A) = ({n_s}, {n_a}) it must \
@@ -424,7 +449,7 @@ impl Model {
                     )));
                 }
                 let z = shape[2];
-                (dense_to_rows(values, shape), z)
+                (arrays::dense_rows(dense.as_array()), z)
             }
             TableArg::Sparse(raw, cols) => {
                 let z = cols
@@ -458,6 +483,7 @@ impl Model {
             domain: None,
             label: name.unwrap_or_else(|| "<arrays>".to_string()),
             source: Source::Arrays,
+            file: None,
             fingerprint: OnceLock::new(),
         })
     }
@@ -472,7 +498,8 @@ impl Model {
         max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Model> {
         let limit = max_bytes(max_memory)?;
-        let loaded = py.detach(|| load::from_pomdp_text(text, name, limit))?;
+        let loaded =
+            load::interruptibly(py, limit, name, |l| load::from_text("pomdp", text, name, l))?;
         Ok(Model::from_loaded(loaded))
     }
 
@@ -486,7 +513,9 @@ impl Model {
         max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Model> {
         let limit = max_bytes(max_memory)?;
-        let loaded = py.detach(|| load::from_pomdpx_text(text, name, limit))?;
+        let loaded = load::interruptibly(py, limit, name, |l| {
+            load::from_text("pomdpx", text, name, l)
+        })?;
         Ok(Model::from_loaded(loaded))
     }
 
@@ -500,7 +529,9 @@ impl Model {
         max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Model> {
         let limit = max_bytes(max_memory)?;
-        let loaded = py.detach(|| load::from_toml_text(text, name, limit))?;
+        let loaded = load::interruptibly(py, limit, name, |l| {
+            load::from_text("scenario", text, name, l)
+        })?;
         Ok(Model::from_loaded(loaded))
     }
 
@@ -726,9 +757,11 @@ impl Model {
                 )));
             }
         };
+        let output = Output::new(&path);
+        output.check(&self.file).map_err(Failure::from)?;
         py.detach(|| {
             let text = self.text(&format)?;
-            write_atomic(&path, text.as_bytes())
+            output.write_bytes(text.as_bytes()).map_err(Failure::from)
         })?;
         Ok(())
     }
@@ -770,36 +803,4 @@ impl Model {
             self.momdp.discount()
         )
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same directory, an fsync and a
-/// rename (as the command line writes its files).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Failure> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let Some(name) = path.file_name() else {
-        return Err(Failure::new(format!(
-            "{} is not a file name",
-            path.display()
-        )));
-    };
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Failure::new(e.to_string())
-            .context(format!("cannot write {}", path.display()))
-            .in_file(path.display().to_string())
-    })
 }
