@@ -4,6 +4,11 @@
 //! x only. After action a it sees x' and z, and
 //! `b'(y') ∝ O(a, x', y', z) · Σ_y T((x, y), a, (x', y')) · b(y)`,
 //! whose normaliser is the probability of the branch (x', z).
+//!
+//! A belief over many hidden values (a flat model's states) that an update made knows where
+//! its non-zero entries are ([`Belief::support`]), and [`Momdp::update_belief`] and alpha
+//! vectors then touch those entries only: on a flat model whose observations reveal most
+//! of the state, a step costs the few states the belief holds, not all of them.
 
 use crate::error::BeliefError;
 use crate::model::Momdp;
@@ -11,12 +16,37 @@ use crate::model::Momdp;
 /// Tolerance on the sum of a belief given by a caller.
 const BELIEF_TOLERANCE: f64 = 1e-6;
 
+/// Beliefs over fewer hidden values than this are updated densely: a scan of so few costs
+/// less than keeping their support.
+const SPARSE_MIN: usize = 64;
+
 /// A belief: the observed part `x` and a distribution over its hidden values
 /// (`probs[i]` is the probability of state `model.states_of(x).start + i`).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct Belief {
     observed: usize,
     probs: Vec<f64>,
+    /// Where known (a belief [`Momdp::update_belief`] made sparse), the indices in
+    /// increasing order of every entry that may be non-zero; never stored or compared.
+    #[serde(skip)]
+    support: Option<Vec<u32>>,
+}
+
+/// Beliefs are equal when their x and probabilities are (whether a support is known is
+/// not part of the belief).
+impl PartialEq for Belief {
+    fn eq(&self, other: &Self) -> bool {
+        self.observed == other.observed && self.probs == other.probs
+    }
+}
+
+impl std::fmt::Debug for Belief {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Belief")
+            .field("observed", &self.observed)
+            .field("probs", &self.probs)
+            .finish()
+    }
 }
 
 impl Belief {
@@ -40,13 +70,17 @@ impl Belief {
         {
             return Err(BeliefError::NotADistribution { sum });
         }
-        Ok(Belief { observed, probs })
+        Ok(Belief::from_raw(observed, probs))
     }
 
     /// Builds a belief without checks; the caller guarantees a distribution over the hidden
     /// values of `observed`.
     pub fn from_raw(observed: usize, probs: Vec<f64>) -> Belief {
-        Belief { observed, probs }
+        Belief {
+            observed,
+            probs,
+            support: None,
+        }
     }
 
     /// The belief that is certain of state `s`.
@@ -54,7 +88,7 @@ impl Belief {
         let x = model.observed_of(s);
         let mut probs = vec![0.0; model.hidden_len(x)];
         probs[s - model.states_of(x).start] = 1.0;
-        Belief { observed: x, probs }
+        Belief::from_raw(x, probs)
     }
 
     /// The observed part x.
@@ -69,8 +103,49 @@ impl Belief {
         &self.probs
     }
 
-    /// Mutable access for in-place updates; the caller keeps it a distribution.
+    /// Where known, the indices of every entry that may be non-zero, in increasing order
+    /// (some of them may be zero); `None`: any entry may be.
+    #[inline]
+    pub fn support(&self) -> Option<&[u32]> {
+        self.support.as_deref()
+    }
+
+    /// Calls `f(i, b(y_i))` for every non-zero entry in increasing order of i: over the
+    /// support where it is known, over every entry otherwise.
+    #[inline]
+    pub fn for_each_nonzero(&self, mut f: impl FnMut(usize, f64)) {
+        match &self.support {
+            Some(support) => {
+                for &i in support {
+                    let p = self.probs[i as usize];
+                    if p != 0.0 {
+                        f(i as usize, p);
+                    }
+                }
+            }
+            None => {
+                for (i, &p) in self.probs.iter().enumerate() {
+                    if p != 0.0 {
+                        f(i, p);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Mutable access for in-place updates; the caller keeps it a distribution (the support
+    /// is forgotten).
     pub fn probs_mut(&mut self) -> &mut Vec<f64> {
+        self.support = None;
+        &mut self.probs
+    }
+
+    /// This belief's buffer, emptied, for a belief at `observed` whose probabilities the
+    /// caller writes in (keeping them a distribution over the hidden values of `observed`).
+    pub fn rewrite(&mut self, observed: usize) -> &mut Vec<f64> {
+        self.observed = observed;
+        self.support = None;
+        self.probs.clear();
         &mut self.probs
     }
 
@@ -175,6 +250,122 @@ impl Momdp {
         observation: usize,
         out: &mut Vec<f64>,
     ) -> Result<f64, BeliefError> {
+        self.check_outcome(belief, a, observed, observation)?;
+        out.clear();
+        out.resize(self.hidden_len(observed), 0.0);
+        self.accumulate(belief, a, observed, observation, out, None);
+        normalise(out, None).ok_or(BeliefError::ImpossibleObservation {
+            action: a,
+            observed,
+            observation,
+        })
+    }
+
+    /// [`Momdp::update`] into `out`, whose buffers are reused (what it held is replaced),
+    /// the same posterior to the last bit. Over many hidden values (a flat model's states)
+    /// the posterior keeps its support, and both the update from it and the clearing of
+    /// `out` touch only the entries it lists: a step from a belief of k non-zero entries
+    /// costs their successors, not the hidden values. On an error `out` holds no belief,
+    /// only its buffers.
+    pub fn update_belief(
+        &self,
+        belief: &Belief,
+        a: usize,
+        observed: usize,
+        observation: usize,
+        out: &mut Belief,
+    ) -> Result<f64, BeliefError> {
+        self.check_outcome(belief, a, observed, observation)?;
+        let n = self.hidden_len(observed);
+        let mut support = out.support.take();
+        let probs = &mut out.probs;
+        match &support {
+            // Zero only what the buffer's last belief may have held.
+            Some(old) if probs.len() == n => {
+                for &i in old {
+                    probs[i as usize] = 0.0;
+                }
+            }
+            _ => {
+                probs.clear();
+                probs.resize(n, 0.0);
+            }
+        }
+        out.observed = observed;
+        let mut touched = (n >= SPARSE_MIN).then(|| {
+            let mut t = support.take().unwrap_or_default();
+            t.clear();
+            t
+        });
+        self.accumulate(belief, a, observed, observation, probs, touched.as_mut());
+        if let Some(t) = &mut touched {
+            // Over a quarter of the values, a scan is as cheap as the list.
+            if t.len() > n / 4 {
+                touched = None;
+            } else {
+                t.sort_unstable();
+            }
+        }
+        let total = normalise(probs, touched.as_deref());
+        out.support = touched;
+        total.ok_or(BeliefError::ImpossibleObservation {
+            action: a,
+            observed,
+            observation,
+        })
+    }
+
+    /// Adds `b(y) T(y, a, y') O(a, y', z)` into `out[y']` over x' (`out` the hidden values
+    /// of `observed`), from the belief's non-zero entries in increasing order and each one's
+    /// successors in order; with `touched`, every entry made non-zero is pushed onto it
+    /// once.
+    fn accumulate(
+        &self,
+        belief: &Belief,
+        a: usize,
+        observed: usize,
+        observation: usize,
+        out: &mut [f64],
+        mut touched: Option<&mut Vec<u32>>,
+    ) {
+        let target = self.states_of(observed);
+        let first = self.states_of(belief.observed).start;
+        let single_z = self.num_observations() == 1;
+        belief.for_each_nonzero(|i, py| {
+            let (next, probs) = self.successors(first + i, a);
+            for (&n, &p) in next.iter().zip(probs) {
+                let n = n as usize;
+                if n < target.start || n >= target.end {
+                    continue;
+                }
+                let o = if single_z {
+                    1.0
+                } else {
+                    self.observation_prob(a, n, observation)
+                };
+                let mass = py * p * o;
+                // Adding nothing changes nothing (entries are never -0).
+                if mass == 0.0 {
+                    continue;
+                }
+                let entry = &mut out[n - target.start];
+                if *entry == 0.0
+                    && let Some(t) = touched.as_deref_mut()
+                {
+                    t.push((n - target.start) as u32);
+                }
+                *entry += mass;
+            }
+        });
+    }
+
+    fn check_outcome(
+        &self,
+        belief: &Belief,
+        a: usize,
+        observed: usize,
+        observation: usize,
+    ) -> Result<(), BeliefError> {
         self.check_step(belief, a)?;
         if observed >= self.num_observed() {
             return Err(BeliefError::OutOfRange {
@@ -190,42 +381,7 @@ impl Momdp {
                 count: self.num_observations(),
             });
         }
-        let target = self.states_of(observed);
-        out.clear();
-        out.resize(target.len(), 0.0);
-        let first = self.states_of(belief.observed).start;
-        let single_z = self.num_observations() == 1;
-        for (i, &py) in belief.probs.iter().enumerate() {
-            if py == 0.0 {
-                continue;
-            }
-            let (next, probs) = self.successors(first + i, a);
-            for (&n, &p) in next.iter().zip(probs) {
-                let n = n as usize;
-                if n < target.start || n >= target.end {
-                    continue;
-                }
-                let o = if single_z {
-                    1.0
-                } else {
-                    self.observation_prob(a, n, observation)
-                };
-                out[n - target.start] += py * p * o;
-            }
-        }
-        let total: f64 = out.iter().sum();
-        // `total` may be NaN only if the model held NaN, which validation excludes.
-        if total <= 0.0 || total.is_nan() {
-            return Err(BeliefError::ImpossibleObservation {
-                action: a,
-                observed,
-                observation,
-            });
-        }
-        for p in out.iter_mut() {
-            *p /= total;
-        }
-        Ok(total)
+        Ok(())
     }
 
     /// Every outcome (x', z) of action `a` from `belief` with positive probability, in
@@ -295,4 +451,23 @@ impl Momdp {
         }
         Ok(())
     }
+}
+
+/// Divides the entries by their sum (over `support` only, where given: every other entry is
+/// zero), summed in increasing order of index as a plain sum of them all would be; returns
+/// the sum, or `None` when it is not positive (the outcome is impossible).
+fn normalise(probs: &mut [f64], support: Option<&[u32]>) -> Option<f64> {
+    let total: f64 = match support {
+        Some(s) => s.iter().map(|&i| probs[i as usize]).sum(),
+        None => probs.iter().sum(),
+    };
+    // `total` may be NaN only if the model held NaN, which validation excludes.
+    if total <= 0.0 || total.is_nan() {
+        return None;
+    }
+    match support {
+        Some(s) => s.iter().for_each(|&i| probs[i as usize] /= total),
+        None => probs.iter_mut().for_each(|p| *p /= total),
+    }
+    Some(total)
 }

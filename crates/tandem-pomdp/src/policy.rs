@@ -69,6 +69,12 @@ pub fn value_at_initial(model: &Momdp, value: impl Fn(&Belief) -> Option<f64>) -
 
 /// Sets of alpha vectors, one set per observed part x, each vector over the hidden values of
 /// x and labelled with an action. The value at (x, b) is `max_α α·b`.
+///
+/// A policy is evaluated over the belief's non-zero entries only, on a copy of the values
+/// made the first time one is evaluated, hidden value by hidden value (below): on a flat
+/// model, where every belief after the first step has a handful of non-zero entries among
+/// thousands of states, this costs those entries times the vectors instead of the states
+/// times the vectors, and gives the same sums to the last bit.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(try_from = "RawAlphaVectors")]
 pub struct AlphaVectors {
@@ -80,6 +86,34 @@ pub struct AlphaVectors {
     value_offset: Vec<usize>,
     actions: Vec<u32>,
     values: Vec<f64>,
+    #[serde(skip)]
+    by_hidden: ByHidden,
+}
+
+/// The values of [`AlphaVectors`] transposed within each x, made on first use: x's block
+/// starts at the same offset and holds, for each hidden value i in turn, every vector's
+/// value at i (vector k at `value_offset[x] + i * count(x) + k`). The values of all of x's
+/// vectors at a belief are then the sum, over its non-zero entries in increasing order, of
+/// the entry times its row: contiguous reads, every vector's sum in the order of the plain
+/// dot product (a zero entry's term adds nothing to a sum).
+#[derive(Clone, Default)]
+struct ByHidden(std::sync::OnceLock<Vec<f64>>);
+
+/// A copy of the values, equal whenever the values are.
+impl PartialEq for ByHidden {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for ByHidden {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.get().is_some() {
+            "ByHidden(made)"
+        } else {
+            "ByHidden(not yet)"
+        })
+    }
 }
 
 /// [`AlphaVectors`] as stored, checked before use so that a crafted or damaged file can
@@ -137,6 +171,7 @@ impl TryFrom<RawAlphaVectors> for AlphaVectors {
             value_offset: raw.value_offset,
             actions: raw.actions,
             values: raw.values,
+            by_hidden: ByHidden::default(),
         })
     }
 }
@@ -152,6 +187,7 @@ impl AlphaVectors {
             value_offset: vec![0; n_x],
             actions: Vec::new(),
             values: Vec::new(),
+            by_hidden: ByHidden::default(),
         }
     }
 
@@ -236,16 +272,15 @@ impl AlphaVectors {
         self.best(belief).map(|(_, v)| v)
     }
 
-    /// The index of the vector of x that is best at `belief`, and its value.
+    /// The index of the vector of x that is best at `belief`, and its value (the first of
+    /// the best).
     pub fn best(&self, belief: &Belief) -> Option<(usize, f64)> {
-        let x = belief.observed();
         let mut best: Option<(usize, f64)> = None;
-        for k in 0..self.count(x) {
-            let v = belief.dot(self.vector(x, k).1);
+        self.each_value(belief, |k, v| {
             if best.is_none_or(|(_, b)| v > b) {
                 best = Some((k, v));
             }
-        }
+        });
         best
     }
 
@@ -257,7 +292,7 @@ impl AlphaVectors {
             return None;
         }
         // A stack buffer for the usual handful of actions: this runs once per simulated
-        // step and must not allocate.
+        // step.
         let mut small = [f64::NEG_INFINITY; 32];
         let mut large = Vec::new();
         let per_action: &mut [f64] = if self.num_actions <= small.len() {
@@ -266,18 +301,76 @@ impl AlphaVectors {
             large.resize(self.num_actions, f64::NEG_INFINITY);
             &mut large
         };
-        for (a, v) in self.vectors(x) {
-            let value = belief.dot(v);
+        let actions = &self.actions[self.first_vector[x] as usize..];
+        self.each_value(belief, |k, value| {
+            let a = actions[k] as usize;
             if value > per_action[a] {
                 per_action[a] = value;
             }
-        }
+        });
         first_best(per_action)
     }
 
-    /// Bytes held by the vectors.
+    /// Calls `f(k, α_k·b)` for every vector k of x in order, each product summed over the
+    /// belief's non-zero entries (over its support where it is known; see [`ByHidden`]): to
+    /// the last bit the sum over every entry, but for the sign of a zero.
+    fn each_value(&self, belief: &Belief, mut f: impl FnMut(usize, f64)) {
+        let x = belief.observed();
+        let count = self.count(x);
+        if count == 0 {
+            return;
+        }
+        let len = self.hidden_len[x] as usize;
+        let block = &self.by_hidden()[self.value_offset[x]..][..count * len];
+        // The sums on the stack for the usual few vectors of an x; a policy over a flat
+        // model's states holds hundreds or thousands.
+        let mut small = [0.0; 64];
+        let mut large = Vec::new();
+        let sums: &mut [f64] = if count <= small.len() {
+            &mut small[..count]
+        } else {
+            large.resize(count, 0.0);
+            &mut large
+        };
+        belief.for_each_nonzero(|i, p| {
+            // A belief longer than x's values (not x's) is cut to them, as a dot product's
+            // zip cuts it.
+            if let Some(row) = block.get(i * count..(i + 1) * count) {
+                for (sum, &v) in sums.iter_mut().zip(row) {
+                    *sum += p * v;
+                }
+            }
+        });
+        for (k, &v) in sums.iter().enumerate() {
+            f(k, v);
+        }
+    }
+
+    /// The values hidden value by hidden value, made on the first call.
+    fn by_hidden(&self) -> &[f64] {
+        self.by_hidden.0.get_or_init(|| {
+            let mut out = vec![0.0; self.values.len()];
+            for x in 0..self.num_observed() {
+                let (count, len, at) = (
+                    self.count(x),
+                    self.hidden_len[x] as usize,
+                    self.value_offset[x],
+                );
+                for k in 0..count {
+                    for i in 0..len {
+                        out[at + i * count + k] = self.values[at + k * len + i];
+                    }
+                }
+            }
+            out
+        })
+    }
+
+    /// Bytes held by the vectors (their values twice once they have been evaluated at a
+    /// belief: the copy they are evaluated on).
     pub fn bytes(&self) -> usize {
-        self.values.len() * 8 + self.actions.len() * 4 + self.hidden_len.len() * 16
+        let copy = self.by_hidden.0.get().map_or(0, Vec::len);
+        (self.values.len() + copy) * 8 + self.actions.len() * 4 + self.hidden_len.len() * 16
     }
 }
 

@@ -15,7 +15,8 @@ use crate::{EpisodeMetrics, SimError, episode_rngs};
 pub struct Stepper<W: World> {
     world: W,
     belief: Belief,
-    buffer: Vec<f64>,
+    /// The belief before the last step, whose buffers the next update reuses.
+    spare: Belief,
     world_rng: ChaCha8Rng,
     robot_rng: ChaCha8Rng,
     gamma: f64,
@@ -33,11 +34,11 @@ impl<W: World> Stepper<W> {
         let (mut world_rng, robot_rng) = episode_rngs(seed, index);
         let start = world.reset(&mut world_rng)?;
         let gamma = world.discount();
-        let buffer = Vec::with_capacity(start.belief.probs().len());
+        let spare = Belief::from_raw(start.observed, Vec::new());
         Ok(Stepper {
             world,
             belief: start.belief,
-            buffer,
+            spare,
             world_rng,
             robot_rng,
             gamma,
@@ -112,16 +113,13 @@ impl<W: World> Stepper<W> {
         self.metrics
             .record(self.t, self.discount_t, out.reward, out.events);
         self.discount_t *= self.gamma;
-        let mut probs = std::mem::take(&mut self.buffer);
-        match self.world.update(&self.belief, action, &out, &mut probs) {
-            Ok(_) => {
-                let old =
-                    std::mem::replace(&mut self.belief, Belief::from_raw(out.observed, probs));
-                self.buffer = old.into_probs();
-            }
+        match self
+            .world
+            .update(&self.belief, action, &out, &mut self.spare)
+        {
+            Ok(_) => std::mem::swap(&mut self.belief, &mut self.spare),
             Err(BeliefError::ImpossibleObservation { .. }) => {
                 self.metrics.belief_resets += 1;
-                self.buffer = probs;
                 self.belief = self.world.fallback_belief(out.observed);
             }
             Err(e) => return Err(e.into()),

@@ -113,14 +113,16 @@ pub trait World {
     fn step(&mut self, action: usize, rng: &mut ChaCha8Rng) -> Result<Outcome, SimError>;
 
     /// The robot's belief after `action` from `belief` and the step's `outcome` (x' and z
-    /// only: what the robot saw), written into `out`; returns the outcome's probability
-    /// under the robot's model, or `BeliefError::ImpossibleObservation` if it has none.
+    /// only: what the robot saw), written into `out` (whose buffers are reused: a belief the
+    /// last update made, so that a sparse one is cleared where it held mass only); returns
+    /// the outcome's probability under the robot's model, or
+    /// `BeliefError::ImpossibleObservation` if it has none.
     fn update(
         &self,
         belief: &Belief,
         action: usize,
         outcome: &Outcome,
-        out: &mut Vec<f64>,
+        out: &mut Belief,
     ) -> Result<f64, BeliefError>;
 
     /// The belief to restart from at x' when the robot's model gave the step probability 0.
@@ -171,7 +173,7 @@ impl<W: World + ?Sized> World for &mut W {
         belief: &Belief,
         action: usize,
         outcome: &Outcome,
-        out: &mut Vec<f64>,
+        out: &mut Belief,
     ) -> Result<f64, BeliefError> {
         (**self).update(belief, action, outcome, out)
     }
@@ -298,10 +300,10 @@ impl World for DomainWorld<'_> {
         belief: &Belief,
         action: usize,
         outcome: &Outcome,
-        out: &mut Vec<f64>,
+        out: &mut Belief,
     ) -> Result<f64, BeliefError> {
         self.momdp
-            .update_into(belief, action, outcome.observed, outcome.observation, out)
+            .update_belief(belief, action, outcome.observed, outcome.observation, out)
     }
 
     fn action_name(&self, action: usize) -> String {
@@ -424,10 +426,10 @@ impl World for ModelWorld<'_> {
         belief: &Belief,
         action: usize,
         outcome: &Outcome,
-        out: &mut Vec<f64>,
+        out: &mut Belief,
     ) -> Result<f64, BeliefError> {
         self.model
-            .update_into(belief, action, outcome.observed, outcome.observation, out)
+            .update_belief(belief, action, outcome.observed, outcome.observation, out)
     }
 
     fn action_name(&self, action: usize) -> String {
@@ -562,7 +564,7 @@ impl World for GenerativeWorld<'_> {
         belief: &Belief,
         action: usize,
         outcome: &Outcome,
-        out: &mut Vec<f64>,
+        out: &mut Belief,
     ) -> Result<f64, BeliefError> {
         let n = self.generative.hidden_len();
         let mut b = [0.0; tandem_model::MAX_HIDDEN];
@@ -582,8 +584,7 @@ impl World for GenerativeWorld<'_> {
                 observation: outcome.observation,
             });
         }
-        out.clear();
-        out.extend_from_slice(&next[..n]);
+        out.rewrite(outcome.observed).extend_from_slice(&next[..n]);
         Ok(p)
     }
 
