@@ -20,6 +20,7 @@
 
 use tandem_pomdp::{Belief, Momdp};
 
+use crate::core::budget::{Budget, Every, Stop};
 use crate::core::simplex::PackingLp;
 use crate::core::sparse::sparse_of;
 
@@ -43,6 +44,8 @@ struct PointSet {
     offset: Vec<f64>,
     next_id: u32,
     size_at_prune: usize,
+    /// The points numbered below this were checked at the last complete pruning.
+    checked_to: u32,
     /// For each hidden value y of x, the positions of the points whose most likely value is
     /// y, increasing. A point can lower the bound at b only if b(y) > 0 for its most likely
     /// y (its ratio is 0 otherwise), so a query visits only the buckets of b's support.
@@ -545,24 +548,51 @@ impl Sawtooth {
         }
     }
 
-    /// Drops the points of x whose value the other kept points (and the corners) already give
+    /// Drops the points of x whose value another kept point (and the corners) already gives
     /// at their belief, within `tolerance`. `dense` as for [`Sawtooth::value_from`]. Returns
-    /// how many were dropped.
-    pub(crate) fn prune(&mut self, x: usize, tolerance: f64, dense: &mut [f64]) -> usize {
+    /// how many were dropped, and the budget's stop if it said stop first.
+    ///
+    /// Only what may have changed since the last pruning is looked at: a point is stored only
+    /// below what the points before it give at its belief, so it is checked against the
+    /// points after it only, and a point that was there at the last pruning (and checked
+    /// then against those before the next one) against the points stored since. (A point
+    /// that a lowered value or corner would now imply may stay: dropping a point is only
+    /// ever to save time, never needed for a bound, and a full scan of every point against
+    /// every other took two thirds of a minute of TagAvoid.) Asks `budget` every 256
+    /// points; told to stop, it drops what it found so far (a bound with fewer points is
+    /// still a bound) and checks the rest at the next pruning.
+    pub(crate) fn prune(
+        &mut self,
+        x: usize,
+        tolerance: f64,
+        dense: &mut [f64],
+        budget: &Budget,
+    ) -> (usize, Option<Stop>) {
         if self.slot[x] == NO_SET {
-            return 0;
+            return (0, None);
         }
         let k = self.slot[x] as usize;
         let set = std::mem::take(&mut self.sets[k]);
         let n = set.len();
         let mut keep = vec![true; n];
+        let mut every = Every::new(256);
+        let mut stopped = None;
+        let newest = set.ids.last().copied().unwrap_or(0);
         for j in 0..n {
+            if let Some(stop) = every.stop(budget) {
+                stopped = Some(stop);
+                break;
+            }
+            let from = (set.ids[j] + 1).max(set.checked_to);
+            if from > newest {
+                continue;
+            }
             let (idx, p) = set.point(j);
             for (&i, &q) in idx.iter().zip(p) {
                 dense[i as usize] = q;
             }
             let base = self.corner_value(x, idx, p);
-            let (others, _) = set.min_offset_arg(idx, dense, 0, Some(j), |k| keep[k]);
+            let (others, _) = set.min_offset_arg(idx, dense, from, None, |k| keep[k]);
             for &i in idx {
                 dense[i as usize] = 0.0;
             }
@@ -574,6 +604,7 @@ impl Sawtooth {
         let mut out = if dropped > 0 {
             let mut out = PointSet::new(set.buckets.len());
             out.next_id = set.next_id;
+            out.checked_to = set.checked_to;
             for j in (0..n).filter(|&j| keep[j]) {
                 let (idx, p) = set.point(j);
                 out.push(set.ids[j], idx, p, set.value[j], set.offset[j]);
@@ -582,9 +613,12 @@ impl Sawtooth {
         } else {
             set
         };
+        if stopped.is_none() {
+            out.checked_to = out.next_id;
+        }
         out.size_at_prune = out.len();
         self.sets[k] = out;
-        dropped
+        (dropped, stopped)
     }
 }
 
@@ -641,10 +675,57 @@ mod tests {
         assert!(st.add(&mid, 5.0));
         // The point at mid implies 10 - 5 · min(0.6/0.5, 0.4/0.5) = 6 at `near`, below 9.
         let mut dense = vec![0.0; 2];
-        assert_eq!(st.prune(0, 1e-12, &mut dense), 1);
+        assert_eq!(
+            st.prune(0, 1e-12, &mut dense, &Budget::unlimited()),
+            (1, None)
+        );
         assert_eq!(st.points(0), 1);
         assert!((st.value(&near) - 6.0).abs() < 1e-12);
         assert!((st.value(&mid) - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_pruning_checks_the_points_stored_since_the_last_and_stops_when_told() {
+        let model = two_states();
+        let mut st = Sawtooth::new(&model, vec![10.0, 10.0]);
+        let mid = Belief::new(&model, 0, vec![0.5, 0.5]).unwrap();
+        let near = Belief::new(&model, 0, vec![0.6, 0.4]).unwrap();
+        assert!(st.add(&near, 9.0));
+        assert!(st.add(&mid, 5.0));
+        let mut dense = vec![0.0; 2];
+        // Told to stop, it drops nothing, whether the deadline passed or Ctrl-C was pressed.
+        let expired = Budget::unlimited().with_deadline(std::time::Instant::now());
+        assert_eq!(
+            st.prune(0, 1e-12, &mut dense, &expired),
+            (0, Some(Stop::TimeLimit))
+        );
+        let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+        let interrupted = Budget::unlimited().with_interrupt(flag);
+        assert_eq!(
+            st.prune(0, 1e-12, &mut dense, &interrupted),
+            (0, Some(Stop::Interrupted))
+        );
+        assert_eq!(st.points(0), 2);
+        // The point at mid, stored after the one at `near`, implies it (6 there, below 9).
+        assert_eq!(
+            st.prune(0, 1e-12, &mut dense, &Budget::unlimited()),
+            (1, None)
+        );
+        // A point stored since, at (0.55, 0.45) with value 2 (below the 5.5 that mid's
+        // point gives there), implies mid's: 10 - 8 · min(0.5/0.55, 0.5/0.45) ≈ 2.73 ≤ 5.
+        let close = Belief::new(&model, 0, vec![0.55, 0.45]).unwrap();
+        assert!(st.add(&close, 2.0));
+        assert_eq!(
+            st.prune(0, 1e-12, &mut dense, &Budget::unlimited()),
+            (1, None)
+        );
+        assert_eq!(st.points(0), 1);
+        assert!((st.value(&mid) - (10.0 - 8.0 * 0.5 / 0.55)).abs() < 1e-12);
+        // Nothing stored since: nothing to drop.
+        assert_eq!(
+            st.prune(0, 1e-12, &mut dense, &Budget::unlimited()),
+            (0, None)
+        );
     }
 
     #[test]

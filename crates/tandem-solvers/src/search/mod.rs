@@ -33,7 +33,8 @@
 //! - **Pruning.** A new vector removes the vectors of its x it dominates pointwise; when an
 //!   x's vectors have grown by `prune_growth` since the last pruning, those best at none of
 //!   x's expanded beliefs are dropped (SARSOP's pruning over the sampled beliefs), and the
-//!   sawtooth points implied by the others are dropped likewise.
+//!   sawtooth points implied by another are dropped likewise, each point checked against
+//!   the points stored after it and since the last pruning only (`Sawtooth::prune`).
 //!
 //! The files, one concern each (each imports only this file's struct and the leaf files, so
 //! no two import each other): `settings.rs` ([`SearchConfig`], [`UpperBound`]); `node.rs`
@@ -45,9 +46,10 @@
 //!
 //! Each step is one trial and reports both bounds at b0 ([`Step::Gap`]), to which the run's
 //! gap target applies (absolute, or relative to the lower bound); the observer sees both
-//! bounds after every trial. A trial checks the budget at every step of its descent and, when
-//! told to stop, leaves its path without backing it up (every bound it holds is still a
-//! bound). The search is deterministic: it draws no random numbers, and every sum runs in a
+//! bounds after every trial. A trial checks the budget at every step of its descent and
+//! before every backup and, when told to stop, leaves the rest of its path without backups
+//! (every bound it holds is still a bound); its pruning and sweeps check it too (every 1,024
+//! nodes or 256 points, every 4,096 nodes) and stop with what they have done. The search is deterministic: it draws no random numbers, and every sum runs in a
 //! fixed order.
 
 mod corners;

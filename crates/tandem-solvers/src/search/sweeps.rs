@@ -2,7 +2,7 @@
 
 use super::SarsopStyleSearch;
 use super::node::NONE;
-use crate::core::budget::Budget;
+use crate::core::budget::{Budget, Stop};
 
 /// Rounds of each sweep of the upper bound over the belief graph.
 const SWEEP_ROUNDS: usize = 3;
@@ -15,13 +15,14 @@ const SWEEP_AFTER: usize = 4;
 impl SarsopStyleSearch<'_> {
     /// Sweeps the upper bound over the belief graph, on the models with corner trials, once
     /// the trials have refreshed enough child bounds since the last sweep ([`SWEEP_AFTER`]).
-    pub(super) fn sweep_if_due(&mut self, budget: &Budget) {
+    pub(super) fn sweep_if_due(&mut self, budget: &Budget) -> Option<Stop> {
         if self.corner_model()
             && SWEEP_AFTER * self.refreshed >= self.nodes.len() + self.children.len()
         {
-            self.sweep_upper(SWEEP_ROUNDS, budget);
             self.refreshed = 0;
+            return self.sweep_upper(SWEEP_ROUNDS, budget);
         }
+        None
     }
 
     /// Value iteration of the upper bound over the belief graph, in the manner of the
@@ -33,17 +34,19 @@ impl SarsopStyleSearch<'_> {
     /// graph's cycles (on Hallway, from the goal back to the start and on to every state).
     /// Every step keeps every bound a bound; no point is scanned.
     ///
-    /// It checks `budget` every 4,096 nodes and, told to stop, leaves the rest (every bound
-    /// it holds is a bound): on a flat model of 4,096 states with a large graph a round can
-    /// take seconds.
-    pub(super) fn sweep_upper(&mut self, rounds: usize, budget: &Budget) {
+    /// It checks `budget` every 4,096 nodes, from the first, and, told to stop, leaves the
+    /// rest (every bound it holds is a bound) and returns the stop: on a flat model of 4,096
+    /// states with a large graph a round can take seconds. A sweep stopped is not counted.
+    pub(super) fn sweep_upper(&mut self, rounds: usize, budget: &Budget) -> Option<Stop> {
         let gamma = self.d.model.discount();
         let n_a = self.d.num_actions();
         let mut corners: Vec<(u32, u32, f64)> = Vec::new();
         for _ in 0..rounds {
             for n in 0..self.nodes.len() {
-                if n % 4096 == 4095 && budget.stop().is_some() {
-                    return;
+                if n % 4096 == 0
+                    && let Some(stop) = budget.stop()
+                {
+                    return Some(stop);
                 }
                 let node = self.nodes[n];
                 let x = node.x as usize;
@@ -60,8 +63,10 @@ impl SarsopStyleSearch<'_> {
             }
             corners.clear();
             for n in (0..self.nodes.len()).rev() {
-                if n % 4096 == 0 && budget.stop().is_some() {
-                    return;
+                if n % 4096 == 0
+                    && let Some(stop) = budget.stop()
+                {
+                    return Some(stop);
                 }
                 let node = self.nodes[n];
                 if node.edges == NONE {
@@ -102,5 +107,6 @@ impl SarsopStyleSearch<'_> {
             }
         }
         self.stats.sweeps += 1;
+        None
     }
 }

@@ -1,6 +1,8 @@
 //! The search's invariant that both bounds a child contributes are bounds at the child's
 //! posterior itself, whatever its node's belief left to the corners: checked against exact
-//! value iteration at every child of every expanded node after a run of trials.
+//! value iteration at every child of every expanded node after a run of trials. And every
+//! phase of a trial after its descent (the backups, the pruning, the sweeps) stops when the
+//! budget says stop, doing nothing more.
 
 use std::time::Instant;
 
@@ -117,4 +119,62 @@ fn every_childs_bounds_are_bounds_at_its_posterior_whatever_its_node_left_to_the
         check(&tiger_75, 200) > 0,
         "no child of Tiger at 0.75 left a tail"
     );
+}
+
+#[test]
+fn every_phase_after_the_descent_stops_when_told_and_does_nothing_more() {
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicBool;
+
+    use crate::core::budget::Stop;
+    // A flat model of 40 states with one observation (corner trials, sweeps): after 150
+    // trials it holds a path, vectors and points to prune, and a graph to sweep.
+    let model = tandem_testkit::random_sparse(3, 40, 3, 4, 0.9);
+    let unlimited = Budget::unlimited();
+    let mut search = SarsopStyleSearch::new(&model, Default::default(), &unlimited).unwrap();
+    assert!(search.corner_model());
+    for _ in 0..150 {
+        assert!(matches!(search.step(&unlimited), Step::Gap { .. }));
+    }
+    assert!(!search.path.is_empty());
+    // Every pruning due: the vectors and points of x = 0 have grown "enough".
+    search.config.prune_growth = -1.0;
+    let expired = Budget::unlimited().with_deadline(Instant::now());
+    let interrupted = Budget::unlimited().with_interrupt(Arc::new(AtomicBool::new(true)));
+    for (budget, reason) in [
+        (&expired, Stop::TimeLimit),
+        (&interrupted, Stop::Interrupted),
+    ] {
+        let stats = search.stats();
+        let ups: Vec<f64> = search.nodes.iter().map(|n| n.up).collect();
+        let los: Vec<f64> = search.nodes.iter().map(|n| n.lo).collect();
+        assert_eq!(search.back_up_path(budget), Some(reason));
+        search.touched = vec![0];
+        assert_eq!(search.prune_touched(budget), Some(reason));
+        assert_eq!(search.sweep_upper(3, budget), Some(reason));
+        // Nothing was backed up, pruned or swept, and no bound moved.
+        let after = search.stats();
+        assert_eq!(
+            (after.backups, after.vectors, after.points, after.sweeps),
+            (stats.backups, stats.vectors, stats.points, stats.sweeps),
+            "{reason:?}"
+        );
+        assert!(search.nodes.iter().map(|n| n.up).eq(ups.iter().copied()));
+        assert!(search.nodes.iter().map(|n| n.lo).eq(los.iter().copied()));
+    }
+    // Not told to stop, the same phases do their work.
+    let stats = search.stats();
+    let path = search.path.len() as u64;
+    assert_eq!(search.back_up_path(&unlimited), None);
+    assert_eq!(search.stats().backups, stats.backups + path);
+    let stats = search.stats();
+    search.touched = vec![0];
+    assert_eq!(search.prune_touched(&unlimited), None);
+    let after = search.stats();
+    assert!(
+        after.vectors + after.points < stats.vectors + stats.points,
+        "nothing pruned: {stats:?} then {after:?}"
+    );
+    assert_eq!(search.sweep_upper(3, &unlimited), None);
+    assert_eq!(search.stats().sweeps, stats.sweeps + 1);
 }

@@ -10,7 +10,9 @@ use crate::core::sparse::sparse_dot;
 
 impl SarsopStyleSearch<'_> {
     /// One trial: sample a path, then back up along it; `Err` with the reason when the budget
-    /// said stop during the descent (the path is then left without backups).
+    /// said stop during the descent or the backups (the rest of the path is then left
+    /// without backups; every bound it holds is still a bound). Pruning and sweeps told to
+    /// stop end early too, and the trial counts: its backups are done.
     pub(super) fn trial(&mut self, budget: &Budget) -> Result<(), Stop> {
         let gamma = self.d.model.discount();
         let (lo0, up0) = self.bounds();
@@ -109,13 +111,11 @@ impl SarsopStyleSearch<'_> {
             node = chosen.node;
             threshold = next_threshold;
         }
-        let path = std::mem::take(&mut self.path);
         self.touched.clear();
-        for &n in path.iter().rev() {
-            self.backup(n);
+        if let Some(stop) = self.back_up_path(budget) {
+            return Err(stop);
         }
-        self.path = path;
-        self.prune_touched();
+        self.prune_touched(budget);
         if let Some((i, c, before, gap)) = corner {
             let after = self.nodes[c as usize].up;
             let trial = self.stats.trials;
@@ -139,6 +139,24 @@ impl SarsopStyleSearch<'_> {
         }
         self.stats.trials += 1;
         Ok(())
+    }
+
+    /// Backs up the trial's path, deepest first, asking `budget` before each backup (one on
+    /// a large flat model costs milliseconds, a vector over every state, and a path can be
+    /// hundreds deep); told to stop, it leaves the rest of the path as it is and returns
+    /// the stop.
+    pub(super) fn back_up_path(&mut self, budget: &Budget) -> Option<Stop> {
+        let path = std::mem::take(&mut self.path);
+        let mut stopped = None;
+        for &n in path.iter().rev() {
+            stopped = budget.stop();
+            if stopped.is_some() {
+                break;
+            }
+            self.backup(n);
+        }
+        self.path = path;
+        stopped
     }
 
     /// Backs both bounds up at expanded node n.
