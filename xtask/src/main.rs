@@ -14,6 +14,9 @@
 //!   those named) for N seconds each (default 60) with cargo-fuzz on stable (`-s none`),
 //!   starting from the seed corpora in `fuzz/seeds/`, and reports the executions per target
 //!   and in total.
+//! - `cargo xtask bench-search [--update] [--only NAME,...]`: the heuristic search on every
+//!   shared file and the domain's models, compared with `fixtures/search-baseline.json`
+//!   (see `bench_search.rs`); `--update` writes the baseline.
 //! - `cargo xtask lint`: `cargo fmt --check` and `cargo clippy -D warnings` over the
 //!   workspace, the checks every commit must pass.
 //! - `cargo xtask loadtest [--participants N] [--seconds S] [--pace P]`: the studio under
@@ -23,6 +26,8 @@
 //!   lost or duplicated in the database.
 
 mod loadtest;
+
+mod bench_search;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -47,6 +52,10 @@ tasks:
   fuzz [--seconds N] [TARGET...]
                         run every fuzz target (or those named) for N seconds each (default
                         60) and count executions
+  bench-search [--update] [--only NAME,...]
+                        the search's table (time to 10/5/1% and bounds after 1, 5, 10 and
+                        60 s per model) against fixtures/search-baseline.json; --update
+                        writes the baseline
   lint                  cargo fmt --check and cargo clippy -D warnings
   loadtest [--participants N] [--seconds S] [--pace P]
                         the studio under load on loopback: N participants (default 50)
@@ -68,6 +77,7 @@ fn main() -> ExitCode {
             }
         },
         ["fuzz", rest @ ..] => fuzz_command(rest),
+        ["bench-search", rest @ ..] => bench_search::bench_search(&root(), rest),
         ["loadtest", rest @ ..] => match loadtest_flags(rest) {
             Ok((n, s, p)) => match loadtest::loadtest(n, s, p, &root().join("target/loadtest")) {
                 Ok(()) => ExitCode::SUCCESS,
