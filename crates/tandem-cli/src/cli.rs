@@ -284,11 +284,12 @@ pub struct SolveArgs {
 #[derive(Clone, Debug, Args)]
 pub struct SolverArgs {
     /// The solver: one of `tandem solvers` (qmdp, mmdp for scenarios, belief-mdp, fib,
-    /// blind, pbvi, perseus, sarsop, exact for tiny models, pomcp and online, which plan at
-    /// every step and never enumerate a scenario, value-iteration).
+    /// blind, pbvi, perseus, sarsop, exact for tiny models, pomcp and belief-tree (also
+    /// called online), which plan at every step and never enumerate a scenario,
+    /// value-iteration).
     #[arg(long, value_name = "NAME")]
     pub solver: String,
-    /// The seed of pbvi's and perseus's exploration and of pomcp's and online's estimate at
+    /// The seed of pbvi's and perseus's exploration and of pomcp's and belief-tree's estimate at
     /// b0 [default: 0].
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
@@ -303,22 +304,22 @@ pub struct SolverArgs {
     /// programming where a belief has at most 16 non-zero entries) [default: sawtooth].
     #[arg(long, value_name = "KIND")]
     pub upper: Option<String>,
-    /// pomcp and online: simulations per decision, the same plan for the same seed
+    /// pomcp and belief-tree: simulations per decision, the same plan for the same seed
     /// [default: 1000].
     #[arg(long, value_name = "N", conflicts_with = "time_per_step")]
     pub simulations: Option<u32>,
-    /// online: plan for MS milliseconds per decision instead (anytime; results then depend
+    /// belief-tree: plan for MS milliseconds per decision instead (anytime; results then depend
     /// on the machine and its load, and are not reproducible).
     #[arg(long, value_name = "MS")]
     pub time_per_step: Option<u64>,
     /// pomcp: states drawn from the belief at each decision [default: the simulations].
     #[arg(long, value_name = "N")]
     pub particles: Option<u32>,
-    /// pomcp and online: the most steps a simulation takes [default: until γ^t < 0.01, at
+    /// pomcp and belief-tree: the most steps a simulation takes [default: until γ^t < 0.01, at
     /// most 1000].
     #[arg(long, value_name = "D")]
     pub depth: Option<u32>,
-    /// pomcp and online: the most steps of a rollout from a new node before its value is
+    /// pomcp and belief-tree: the most steps of a rollout from a new node before its value is
     /// taken [default: 0, the model's value at once; pomcp's uniform rollouts: the depth].
     #[arg(long, value_name = "D")]
     pub rollout_depth: Option<u32>,
@@ -327,10 +328,10 @@ pub struct SolverArgs {
     #[arg(long, value_name = "KIND")]
     pub rollout: Option<String>,
     /// The UCB1 exploration constant; pomcp: absolute [default: (max R - min R) / 10 of the
-    /// model]; online: relative to max R - min R [default: 0.1].
+    /// model]; belief-tree: relative to max R - min R [default: 0.1].
     #[arg(long, value_name = "C", allow_negative_numbers = true)]
     pub exploration: Option<f64>,
-    /// online: the most memory one decision's search tree may take, e.g. 64M [default:
+    /// belief-tree: the most memory one decision's search tree may take, e.g. 64M [default:
     /// 256MiB].
     #[arg(long, value_name = "SIZE", value_parser = parse_bytes)]
     pub decision_memory: Option<u64>,

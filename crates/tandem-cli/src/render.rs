@@ -3,107 +3,10 @@
 
 use std::fmt::Write;
 
-use tandem_model::{Domain, Status};
-use tandem_sim::{DomainView, Stat, Summary, Trace, TraceStep};
+use tandem_model::Domain;
+use tandem_sim::{DomainView, Stat, Summary, Trace, TraceStep, text};
 
-/// The static drawing of a scenario: walls `###`, the box `[B]`, objects `(i)`, the
-/// robot's start `R` and the human's start `H`.
-pub fn scenario_grid(domain: &Domain) -> String {
-    let s = domain.scenario();
-    let view = DomainView {
-        robot: [s.robot_start.x, s.robot_start.y],
-        human: [s.human_start.x, s.human_start.y],
-        robot_load: None,
-        human_load: None,
-        objects: vec![Status::Floor; s.objects.len()],
-        human_intention: String::new(),
-    };
-    grid(domain, &view)
-}
-
-/// The grid with both agents, the objects where they lie, and the box. A carrying agent
-/// shows its load: `R1` is the robot carrying object 1.
-pub fn grid(domain: &Domain, view: &DomainView) -> String {
-    let s = domain.scenario();
-    let (w, h) = (s.width, s.height);
-    let mut out = String::new();
-    let rule = format!("+{}+\n", "-".repeat(3 * w as usize));
-    out.push_str(&rule);
-    for y in 0..h {
-        out.push('|');
-        for x in 0..w {
-            let here = [x, y];
-            let c = domain.cell_index(x, y);
-            let cell = if here == view.robot {
-                agent('R', view.robot_load)
-            } else if here == view.human {
-                agent('H', view.human_load)
-            } else if domain.is_wall(c) {
-                "###".to_string()
-            } else if let Some(i) = (0..view.objects.len())
-                .find(|&i| domain.object_cell(i) == c && view.objects[i] == Status::Floor)
-            {
-                format!("({i})")
-            } else if c == domain.box_cell() {
-                "[B]".to_string()
-            } else {
-                " . ".to_string()
-            };
-            out.push_str(&cell);
-        }
-        out.push_str("|\n");
-    }
-    out.push_str(&rule);
-    out
-}
-
-fn agent(letter: char, load: Option<usize>) -> String {
-    match load {
-        Some(i) => format!("{letter}{i} "),
-        None => format!("{letter}  "),
-    }
-}
-
-/// A bar of `width` characters for a probability.
-pub fn bar(p: f64, width: usize) -> String {
-    let filled = ((p.clamp(0.0, 1.0) * width as f64).round() as usize).min(width);
-    format!("{}{}", "#".repeat(filled), ".".repeat(width - filled))
-}
-
-/// Belief bars, one line per hidden value.
-pub fn belief_bars(belief: &[(String, f64)]) -> String {
-    belief_bars_of(belief, 30)
-}
-
-/// Belief bars of `bar_width` characters, one line per value.
-fn belief_bars_of(belief: &[(String, f64)], bar_width: usize) -> String {
-    let width = belief
-        .iter()
-        .map(|(n, _)| n.len())
-        .max()
-        .unwrap_or(0)
-        .max(4);
-    let mut out = String::new();
-    for (name, p) in belief {
-        let _ = writeln!(out, "  {name:<width$}  {}  {p:.3}", bar(*p, bar_width));
-    }
-    out
-}
-
-/// Two blocks of lines side by side, the left one padded to its widest line.
-fn beside(left: &str, right: &str) -> String {
-    let (l, r): (Vec<&str>, Vec<&str>) = (left.lines().collect(), right.lines().collect());
-    let width = l.iter().map(|s| s.chars().count()).max().unwrap_or(0);
-    let mut out = String::new();
-    for i in 0..l.len().max(r.len()) {
-        let a = l.get(i).copied().unwrap_or("");
-        let b = r.get(i).copied().unwrap_or("");
-        let pad = width - a.chars().count();
-        let line = format!("{a}{}    {b}", " ".repeat(pad));
-        let _ = writeln!(out, "{}", line.trim_end());
-    }
-    out
-}
+pub use tandem_sim::text::scenario_grid;
 
 /// One frame of an episode: the step's header, the grid (for a scenario), the robot's
 /// belief, and the actions and events of the step.
@@ -119,40 +22,12 @@ pub fn frame(domain: Option<&Domain>, trace: &Trace, t: usize, horizon: u32) -> 
         None => trace.final_marginals.as_ref(),
     };
     let _ = writeln!(out, "step {t} of at most {horizon}");
-    if let (Some(d), Some(view)) = (domain, state) {
-        out.push_str(&grid(d, view));
-        let boxed = view.objects.iter().filter(|&&s| s == Status::Boxed).count();
-        let load = |l: Option<usize>| l.map_or("nothing".to_string(), |i| format!("object {i}"));
-        let _ = writeln!(
-            out,
-            "boxed {boxed} of {}; the robot carries {}, the human carries {}",
-            view.objects.len(),
-            load(view.robot_load),
-            load(view.human_load)
-        );
-        if marginals.is_some() {
-            let _ = writeln!(
-                out,
-                "the robot's belief over the human's intention and type (the human's own \
-                 intention: {}):",
-                view.human_intention
-            );
-        } else {
-            let _ = writeln!(
-                out,
-                "the robot's belief over the human's intention (the human's own: {}):",
-                view.human_intention
-            );
+    match (domain, state) {
+        (Some(d), Some(view)) => out.push_str(&text::state(d, view, belief, marginals)),
+        _ => {
+            let _ = writeln!(out, "the robot's belief:");
+            out.push_str(&text::belief_bars(belief, 30));
         }
-    } else {
-        let _ = writeln!(out, "the robot's belief:");
-    }
-    match marginals {
-        Some(m) => out.push_str(&beside(
-            &format!("  intention\n{}", belief_bars_of(&m.intentions, 20)),
-            &format!("  type\n{}", belief_bars_of(&m.types, 20)),
-        )),
-        None => out.push_str(&belief_bars(belief)),
     }
     match step {
         Some(step) => {

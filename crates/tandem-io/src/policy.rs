@@ -95,7 +95,7 @@ pub fn policy_for(path: &Path, model: &Model, limits: &Limits) -> Result<LoadedP
 
 /// Loads the model `spec` for the policy file `path`: without enumerating a scenario when
 /// the file holds an online planner made for the scenario's generative model (`tandem
-/// solve SCENARIO --solver online|pomcp`), enumerated otherwise; then the policy, checked
+/// solve SCENARIO --solver belief-tree|pomcp`), enumerated otherwise; then the policy, checked
 /// against it. A policy for another model is said to be one before the model is built (a
 /// scenario too large to enumerate is not the policy's model).
 pub fn load_model_and_policy(

@@ -41,7 +41,7 @@ pub fn solve_model(
     observer: impl FnMut(&Progress),
 ) -> Result<Solved> {
     let solved = if let Some(planner) = model.planner()
-        && spec.solver.is_online()
+        && spec.solver.plans_online()
     {
         solve_online(spec, Arc::clone(planner) as _, budget)
     } else {

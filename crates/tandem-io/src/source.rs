@@ -79,7 +79,7 @@ impl Model {
                 refused: Some(e), ..
             } => Err(Error::failure(e.to_string())),
             Model::Generative { label, .. } => Err(Error::usage(format!(
-                "scenario {label} was not enumerated: only the online planners (`online` or \
+                "scenario {label} was not enumerated: only the online planners (`belief-tree` or \
                  `pomcp`) and the greedy robot plan on it without its states"
             ))),
         }

@@ -51,7 +51,7 @@ pub enum BuildError {
     #[error(
         "scenario {} ({width}×{height}, {objects} objects) could need up to {} for its \
          enumerated model, more than the limit of {} (raise it with --max-memory, or plan \
-         online with `--solver online`, which never enumerates the states)",
+         online with `--solver belief-tree`, which never enumerates the states)",
         tandem_pomdp::Shown(name),
         human_bytes(*.bound),
         human_bytes(*.limit)

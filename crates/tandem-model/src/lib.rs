@@ -19,7 +19,7 @@
 //!   (`tandem_pomdp::OnlineModel`): the exact belief-space step, a heuristic value from a
 //!   conflict-free relaxation of the mission ([`Relaxation`]) and the greedy robot's action
 //!   ([`GreedyRobot`], the hand-written baseline) as its default, so that tandem-solvers'
-//!   `online` and POMCP plan on scenarios that are never enumerated.
+//!   `belief-tree` and POMCP plan on scenarios that are never enumerated.
 //!
 //! # Human types
 //!

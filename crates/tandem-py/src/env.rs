@@ -18,7 +18,7 @@ use tandem_humans::{DrivenHuman, Human, HumanInput, HumanKind};
 use tandem_model::{Action, Domain, Generative, Status};
 use tandem_sim::{
     DomainView, DomainWorld, EpisodeMetrics, GenerativeWorld, Outcome, ScenarioWorld, Stepper,
-    World, event_names,
+    World, event_names, text,
 };
 
 use crate::error::error;
@@ -464,7 +464,6 @@ impl Env {
     /// loads, the robot's belief over the intentions, and the last step's actions and
     /// events.
     fn render_ansi(&mut self) -> PyResult<String> {
-        let k = self.objects();
         let horizon = self.horizon;
         let last = self.last;
         let sim = episode(&mut self.sim)?;
@@ -480,37 +479,7 @@ impl Env {
         let d = self.domain();
         let mut out = String::new();
         let _ = writeln!(out, "step {t} of at most {horizon}");
-        out.push_str(&grid_text(d, &view));
-        let boxed = view.objects.iter().filter(|&&s| s == Status::Boxed).count();
-        let load = |l: Option<usize>| l.map_or("nothing".to_string(), |i| format!("object {i}"));
-        let _ = writeln!(
-            out,
-            "boxed {boxed} of {k}; the robot carries {}, the human carries {}",
-            load(view.robot_load),
-            load(view.human_load)
-        );
-        match marginals {
-            Some(m) => {
-                let _ = writeln!(
-                    out,
-                    "the robot's belief over the human's intention and type (the human's own \
-                     intention: {}):",
-                    view.human_intention
-                );
-                out.push_str(&beside(
-                    &format!("  intention\n{}", bars(&m.intentions, 20)),
-                    &format!("  type\n{}", bars(&m.types, 20)),
-                ));
-            }
-            None => {
-                let _ = writeln!(
-                    out,
-                    "the robot's belief over the human's intention (the human's own: {}):",
-                    view.human_intention
-                );
-                out.push_str(&bars(&belief, 30));
-            }
-        }
+        out.push_str(&text::state(d, &view, &belief, marginals.as_ref()));
         match last {
             Some((a, o)) => {
                 let events = event_names(o.events);
@@ -686,79 +655,6 @@ fn numbering(generative: bool) -> &'static str {
     } else {
         "its belief tracked in the enumerated model"
     }
-}
-
-/// The grid in `tandem watch`'s characters: walls `###`, the box `[B]`, objects `(i)`,
-/// the robot `R` and the human `H` (with the object carried: `R1`).
-fn grid_text(d: &Domain, view: &DomainView) -> String {
-    let s = d.scenario();
-    let rule = format!("+{}+\n", "-".repeat(3 * usize::from(s.width)));
-    let mut out = rule.clone();
-    let agent = |c: char, load: Option<usize>| match load {
-        Some(i) => format!("{c}{i} "),
-        None => format!("{c}  "),
-    };
-    for y in 0..s.height {
-        out.push('|');
-        for x in 0..s.width {
-            let c = d.cell_index(x, y);
-            let cell = if [x, y] == view.robot {
-                agent('R', view.robot_load)
-            } else if [x, y] == view.human {
-                agent('H', view.human_load)
-            } else if d.is_wall(c) {
-                "###".to_string()
-            } else if let Some(i) = (0..view.objects.len())
-                .find(|&i| d.object_cell(i) == c && view.objects[i] == Status::Floor)
-            {
-                format!("({i})")
-            } else if c == d.box_cell() {
-                "[B]".to_string()
-            } else {
-                " . ".to_string()
-            };
-            out.push_str(&cell);
-        }
-        out.push_str("|\n");
-    }
-    out.push_str(&rule);
-    out
-}
-
-/// Belief bars in `tandem watch`'s form: one line per value, its name, a bar of `width`
-/// characters and the probability.
-fn bars(values: &[(String, f64)], width: usize) -> String {
-    let name_width = values
-        .iter()
-        .map(|(n, _)| n.len())
-        .max()
-        .unwrap_or(0)
-        .max(4);
-    let mut out = String::new();
-    for (name, p) in values {
-        let filled = ((p.clamp(0.0, 1.0) * width as f64).round() as usize).min(width);
-        let _ = writeln!(
-            out,
-            "  {name:<name_width$}  {}{}  {p:.3}",
-            "#".repeat(filled),
-            ".".repeat(width - filled)
-        );
-    }
-    out
-}
-
-/// Two blocks of lines side by side, the left one padded to its widest line.
-fn beside(left: &str, right: &str) -> String {
-    let (l, r): (Vec<&str>, Vec<&str>) = (left.lines().collect(), right.lines().collect());
-    let width = l.iter().map(|s| s.chars().count()).max().unwrap_or(0);
-    let mut out = String::new();
-    for i in 0..l.len().max(r.len()) {
-        let a = l.get(i).copied().unwrap_or("");
-        let b = r.get(i).copied().unwrap_or("");
-        let line = format!("{a}{}    {b}", " ".repeat(width - a.chars().count()));
-        let _ = writeln!(out, "{}", line.trim_end());
-    }
-    out
 }
 
 /// The colour of object i.

@@ -40,18 +40,19 @@ fn scenario(name: &str) -> PyResult<String> {
 }
 
 /// The solver catalog: for each solver (in `tandem solvers`' order) its name, what it is,
-/// and the keyword settings `tandem.solve` takes for it (beside `max_iterations`,
-/// `time_limit`, `max_memory` and `threads`, which every solver takes).
+/// the keyword settings `tandem.solve` takes for it (beside `max_iterations`,
+/// `time_limit`, `max_memory` and `threads`, which every solver takes). `tandem.solve`
+/// also takes the aliases of `tandem solvers` (`"online"` for `"belief-tree"`).
 #[pyfunction]
 fn solvers() -> Vec<(String, String, Vec<String>)> {
-    use tandem_solvers::{Setting, SolverKind};
+    use tandem_solvers::SolverKind;
     SolverKind::NAMES
         .iter()
         .filter_map(|&name| SolverKind::from_name(name).map(|k| (name, k)))
         .map(|(name, kind)| {
-            let settings = Setting::ALL
+            let settings = kind
+                .settings()
                 .iter()
-                .filter(|s| s.applies(&kind) && **s != Setting::MaxIterations)
                 .map(|s| s.name().replace('-', "_"))
                 .collect();
             (name.to_string(), kind.description().to_string(), settings)

@@ -408,7 +408,7 @@ impl Cancel {
 
 /// A robot of a scenario: what acts (a policy solved by any of tandem's solvers, an online
 /// planner with its settings, or the greedy baseline) with the scenario it acts in.
-/// `Robot(scenario, "qmdp")` solves the scenario once; `Robot("grid-10-k8", "online",
+/// `Robot(scenario, "qmdp")` solves the scenario once; `Robot("grid-10-k8", "belief-tree",
 /// simulations=200)` plans online on a scenario too large to enumerate; `Robot(scenario,
 /// "greedy")` is `tandem simulate --baseline greedy`; `Robot.from_policy(policy)` wraps a
 /// `tandem.Policy`. Settings are `tandem.solve`'s keywords. It runs any range of a batch's

@@ -17,7 +17,7 @@ from test_models import NAMES, O, R, START, T
 
 SOLVERS = [
     "qmdp", "mmdp", "belief-mdp", "fib", "blind", "pbvi", "perseus", "sarsop", "exact",
-    "pomcp", "online", "value-iteration",
+    "pomcp", "belief-tree", "value-iteration",
 ]
 
 
@@ -78,7 +78,7 @@ def test_a_policy_solved_in_python_simulates_in_the_command_line(tmp_path, cli, 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_every_solver_runs_by_name(solver, tiger, paper):
     model = paper if solver == "mmdp" else tiger
-    settings = {"pomcp": dict(simulations=200), "online": dict(simulations=200), "pbvi": dict(points=50),
+    settings = {"pomcp": dict(simulations=200), "belief-tree": dict(simulations=200), "pbvi": dict(points=50),
                 "perseus": dict(points=200), "belief-mdp": dict(resolution=4)}.get(solver, {})
     p = tandem.solve(model, solver, **settings)
     r = p.report
@@ -86,7 +86,7 @@ def test_every_solver_runs_by_name(solver, tiger, paper):
     assert r.termination in ("converged", "online")
     b0 = model.initial_belief()
     assert 0 <= p.action(b0) < model.num_actions
-    if solver not in ("mmdp", "pomcp", "online", "belief-mdp", "value-iteration"):
+    if solver not in ("mmdp", "pomcp", "belief-tree", "belief-mdp", "value-iteration"):
         actions, values = p.alpha_vectors()
         assert len(actions) == values.shape[0] and values.shape[1] == len(b0)
     back = pickle.loads(pickle.dumps(p))
@@ -112,8 +112,8 @@ def test_the_bounded_solvers_bracket_the_optimum(tiger):
         ("qmdp", dict(target_gap=0.1), "target_gap= applies to sarsop only, not to qmdp"),
         ("sarsop", dict(epsilon=1e-3), "sarsop converges on its bound gap: give target_gap="),
         ("sarsop", dict(sweep="jacobi"), "sweep= applies to qmdp, mmdp, belief-mdp, fib, blind and value-iteration only, not to sarsop"),
-        ("fib", dict(simulations=10), "simulations= applies to pomcp and online only, not to fib"),
-        ("qmdp", dict(seed=1), "seed= applies to pbvi, perseus, pomcp and online only"),
+        ("fib", dict(simulations=10), "simulations= applies to pomcp and belief-tree only, not to fib"),
+        ("qmdp", dict(seed=1), "seed= applies to pbvi, perseus, pomcp and belief-tree only"),
         ("pbvi", dict(points=0), "points= must be at least 1"),
         ("qmdp", dict(sweep="zigzag"), "sweep=zigzag: unknown sweep order (use gauss-seidel or jacobi)"),
         ("sarsop", dict(target_gap="ten"), "target_gap=ten: not a gap"),
@@ -188,9 +188,13 @@ def test_the_catalog_lists_every_solver_with_the_keywords_it_takes(tiger):
     catalog = {name: (what, settings) for name, what, settings in tandem.solvers()}
     assert list(catalog) == [
         "qmdp", "mmdp", "belief-mdp", "fib", "blind", "pbvi", "perseus", "sarsop", "exact",
-        "pomcp", "online", "value-iteration",
+        "pomcp", "belief-tree", "value-iteration",
     ]
     assert catalog["sarsop"][1] == ["target_gap", "upper"]
+    # The planner's old name is an alias: it plans the same and reports its one name.
+    old, new = (tandem.solve(tiger, name, simulations=50) for name in ("online", "belief-tree"))
+    assert old.solver == new.solver == "belief-tree"
+    assert old.report.value_b0 == new.report.value_b0
     assert catalog["pomcp"][1] == [
         "epsilon", "seed", "simulations", "particles", "depth", "rollout_depth", "rollout",
         "exploration",

@@ -16,6 +16,7 @@
 
 mod stats;
 mod stepper;
+pub mod text;
 mod world;
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -21,7 +21,7 @@ use tandem_pomdp::{AlphaVectorPolicy, Belief, JointMdp, Momdp, OnlineModel, Poli
 use crate::bounds::blind::BlindBound;
 use crate::bounds::fib::FastInformedBound;
 use crate::core::budget::Budget;
-use crate::core::run::{Convergence, Outcome, Progress, Report, Target, TerminationReason, run};
+use crate::core::run::{Convergence, Progress, Report, RunOutput, Target, TerminationReason, run};
 use crate::core::sweep::Sweep;
 use crate::error::SolverError;
 use crate::exact::{ExactConfig, IncrementalPruning};
@@ -112,7 +112,7 @@ impl PomcpSettings {
     }
 }
 
-/// The settings of `online`: the planner's (which policy files store) and the seed of its
+/// The settings of `belief-tree`: the planner's (which policy files store) and the seed of its
 /// estimate at b0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OnlineSettings {
@@ -171,8 +171,9 @@ pub enum SolverKind {
     Exact(ExactConfig),
     /// POMCP, the particle-based online planner.
     Pomcp(PomcpSettings),
-    /// `online`: the belief-tree search with exact branching and heuristic leaves.
-    Online(OnlineSettings),
+    /// `belief-tree` (alias `online`): the belief-tree search with exact branching and
+    /// heuristic leaves.
+    BeliefTree(OnlineSettings),
 }
 
 impl SolverKind {
@@ -188,9 +189,40 @@ impl SolverKind {
         "sarsop",
         "exact",
         "pomcp",
-        "online",
+        "belief-tree",
         "value-iteration",
     ];
+
+    /// Other names a solver answers to, with the name each stands for: `online` was the
+    /// belief-tree planner's name before it was named for what it is, and stays so that no
+    /// script, study file or policy file breaks. Reports and policy files give the
+    /// solver's name ([`SolverKind::name`]), never an alias.
+    pub const ALIASES: [(&'static str, &'static str); 1] = [("online", "belief-tree")];
+
+    /// The name `name` stands for: itself for a solver's name, the solver's for an alias,
+    /// None for anything else.
+    pub fn canonical(name: &str) -> Option<&'static str> {
+        Self::NAMES
+            .iter()
+            .copied()
+            .find(|&n| n == name)
+            .or_else(|| {
+                Self::ALIASES
+                    .iter()
+                    .find(|(alias, _)| *alias == name)
+                    .map(|&(_, n)| n)
+            })
+    }
+
+    /// The aliases of this solver (see [`SolverKind::ALIASES`]).
+    pub fn aliases(&self) -> Vec<&'static str> {
+        let name = self.name();
+        Self::ALIASES
+            .iter()
+            .filter(|(_, n)| *n == name)
+            .map(|&(alias, _)| alias)
+            .collect()
+    }
 
     /// The solver's name (as [`SolverKind::NAMES`], reports and policy files give it).
     pub fn name(&self) -> &'static str {
@@ -206,7 +238,7 @@ impl SolverKind {
             SolverKind::Sarsop(_) => "sarsop",
             SolverKind::Exact(_) => "exact",
             SolverKind::Pomcp(_) => "pomcp",
-            SolverKind::Online(_) => "online",
+            SolverKind::BeliefTree(_) => "belief-tree",
         }
     }
 
@@ -232,16 +264,17 @@ impl SolverKind {
             }
             SolverKind::Exact(_) => "exact value iteration with incremental pruning (tiny models)",
             SolverKind::Pomcp(_) => "POMCP: Monte-Carlo tree search over particles, at every step",
-            SolverKind::Online(_) => {
+            SolverKind::BeliefTree(_) => {
                 "a belief-tree search with exact branching at every step, on any model size"
             }
         }
     }
 
     /// The solver called `name`, with its default settings.
+    /// An alias ([`SolverKind::ALIASES`]) gives the solver it stands for.
     pub fn from_name(name: &str) -> Option<SolverKind> {
         let gs = Sweep::GaussSeidel;
-        Some(match name {
+        Some(match Self::canonical(name)? {
             "value-iteration" => SolverKind::ValueIteration { sweep: gs },
             "qmdp" => SolverKind::Qmdp { sweep: gs },
             "mmdp" => SolverKind::Mmdp { sweep: gs },
@@ -253,9 +286,9 @@ impl SolverKind {
             "sarsop" => SolverKind::Sarsop(SearchConfig::default()),
             "exact" => SolverKind::Exact(ExactConfig::new()),
             "pomcp" => SolverKind::Pomcp(PomcpSettings::new(1000)),
-            "online" => SolverKind::Online(OnlineSettings::new(OnlineConfig::simulations(
-                ONLINE_DEFAULT_SIMULATIONS,
-            ))),
+            "belief-tree" => SolverKind::BeliefTree(OnlineSettings::new(
+                OnlineConfig::simulations(ONLINE_DEFAULT_SIMULATIONS),
+            )),
             _ => return None,
         })
     }
@@ -277,8 +310,8 @@ impl SolverKind {
 
     /// Whether the solver plans online (a policy file holds its settings, not a solution;
     /// it needs no enumerated model: [`solve_online`] runs it on any [`OnlineModel`]).
-    pub fn is_online(&self) -> bool {
-        matches!(self, SolverKind::Pomcp(_) | SolverKind::Online(_))
+    pub fn plans_online(&self) -> bool {
+        matches!(self, SolverKind::Pomcp(_) | SolverKind::BeliefTree(_))
     }
 
     /// The sweep order, for the solvers that sweep.
@@ -355,7 +388,7 @@ impl SolverSpec {
                 reason: format!("{} is not a finite number at least 0", t.value()),
             });
         }
-        if t.is_gap() != self.solver.measures_gap() && !self.solver.is_online() {
+        if t.is_gap() != self.solver.measures_gap() && !self.solver.plans_online() {
             return Err(SolverError::InvalidParameter {
                 name: "target",
                 reason: if t.is_gap() {
@@ -452,7 +485,7 @@ pub enum SolvedPolicy {
     Mdp(MdpPolicy),
     /// POMCP, planning at every decision.
     Pomcp(PomcpPolicy),
-    /// `online`, planning at every decision.
+    /// `belief-tree`, planning at every decision.
     Online(OnlinePolicy),
 }
 
@@ -548,7 +581,7 @@ pub fn solve(
     let model = &problem.model;
     model.check_value_scale()?;
     let c = &spec.convergence;
-    let alpha = |o: Outcome<AlphaVectorPolicy>| (SolvedPolicy::AlphaVectors(o.policy), o.report);
+    let alpha = |o: RunOutput<AlphaVectorPolicy>| (SolvedPolicy::AlphaVectors(o.policy), o.report);
     // Value iteration's target is a residual (`check` refuses a gap): each closed part of
     // the model stops being swept once its residual meets it.
     let residual = c.target.value();
@@ -624,7 +657,7 @@ pub fn solve(
             started,
             observer,
         )),
-        SolverKind::Pomcp(_) | SolverKind::Online(_) => {
+        SolverKind::Pomcp(_) | SolverKind::BeliefTree(_) => {
             // The online planners see the explicit model with its bounds as heuristics.
             let explicit: Arc<dyn OnlineModel> =
                 Arc::new(ExplicitModel::new(Arc::clone(model), budget)?);
@@ -638,10 +671,10 @@ pub fn solve(
     })
 }
 
-/// The simulations per decision of `online` unless told otherwise.
+/// The simulations per decision of `belief-tree` unless told otherwise.
 pub const ONLINE_DEFAULT_SIMULATIONS: u32 = 1000;
 
-/// Runs an online planner (`pomcp` or `online`) on any [`OnlineModel`], one that was never
+/// Runs an online planner (`pomcp` or `belief-tree`) on any [`OnlineModel`], one that was never
 /// enumerated included: it checks the settings and estimates the value at b0 by planning at
 /// each initial belief with the seed of the settings; the policy plans at every decision.
 /// Refuses, naming the enumerated model, a solver that needs one.
@@ -662,7 +695,7 @@ pub const ONLINE_DEFAULT_SIMULATIONS: u32 = 1000;
 /// .unwrap();
 /// let model: Arc<dyn OnlineModel> =
 ///     Arc::new(ExplicitModel::new(Arc::new(tiger), &Budget::unlimited()).unwrap());
-/// let spec: SolverSpec = "online".parse().unwrap();
+/// let spec: SolverSpec = "belief-tree".parse().unwrap();
 /// let solved = solve_online(&spec, model, &Budget::unlimited()).unwrap();
 /// assert_eq!(solved.report.termination, TerminationReason::Online);
 /// // A search over the belief tree finds more than listening forever (-20).
@@ -691,7 +724,7 @@ fn plan_online(
                 crate::online::pomcp::estimate_b0(model, config, settings.seed, budget)?;
             (SolvedPolicy::Pomcp(policy), value, stop)
         }
-        SolverKind::Online(settings) => {
+        SolverKind::BeliefTree(settings) => {
             let (policy, value, stop) = crate::online::belief_tree::estimate_b0(
                 model,
                 settings.planner.clone(),

@@ -2,7 +2,7 @@
 //! or a domain), and policy files: the paper's MDP value iteration, QMDP, MMDP and
 //! Freudenthal belief-grid MDP; the fast informed and blind bounds and the sawtooth bound;
 //! PBVI and Perseus; a SARSOP-style heuristic search with both bounds; exact value
-//! iteration with incremental pruning; and the online planners `online` and POMCP. Alpha vectors and
+//! iteration with incremental pruning; and the online planners `belief-tree` and POMCP. Alpha vectors and
 //! sawtooth points are kept per observed part x over x's hidden values, so mixed
 //! observability shrinks every belief to the hidden part.
 //!
@@ -11,7 +11,7 @@
 //! [`solve`] runs it on a [`Problem`] within a [`Budget`] (deadline, interrupt flag, memory
 //! limit), calling an observer after every iteration ([`Progress`]). It returns the policy
 //! ([`SolvedPolicy`], a [`tandem_pomdp::Policy`]) with a [`Report`] of what was measured:
-//! a residual for value iteration, bounds and their gap for bounded solvers, `online` for
+//! a residual for value iteration, bounds and their gap for bounded solvers, `belief-tree` for
 //! POMCP. Not converging is a [`TerminationReason`], never an error; errors
 //! ([`SolverError`]) are refusals before solving, such as an undiscounted model.
 //!
@@ -20,7 +20,7 @@
 //! QMDP, MMDP), `grid` (the Freudenthal grid and the belief-MDP), `bounds` (FIB, blind,
 //! sawtooth, alpha-vector sets, the starting bounds), `point_based` (PBVI, Perseus), `search`
 //! (the SARSOP-style search), `exact` (incremental pruning on its private simplex), `online`
-//! (`online`, a belief-tree search with exact branching, and POMCP, both on any
+//! (`belief-tree`, a belief-tree search with exact branching, and POMCP, both on any
 //! [`tandem_pomdp::OnlineModel`]: [`solve_online`] runs them on models that were never
 //! enumerated); then the catalog and [`policy_file`]. Every solver type is public too, for
 //! callers who drive [`run`] themselves.
@@ -84,7 +84,7 @@ pub use catalog::{
 };
 pub use core::budget::{Budget, Stop};
 pub use core::run::{
-    Convergence, Outcome, Progress, Report, Solution, Solver, Step, Target, TerminationReason,
+    Convergence, Progress, Report, RunOutput, Solution, Solver, Step, Target, TerminationReason,
     relative_gap, run,
 };
 pub use core::sweep::Sweep;

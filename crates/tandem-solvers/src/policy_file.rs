@@ -196,7 +196,7 @@ pub enum PolicyPayload {
     Mdp(MdpPolicy),
     /// POMCP's settings: the policy plans online, on the model it is loaded with.
     Pomcp(PomcpConfig),
-    /// `online`'s settings: the policy plans online, on the model it is loaded with.
+    /// `belief-tree`'s settings: the policy plans online, on the model it is loaded with.
     Online(OnlineConfig),
 }
 

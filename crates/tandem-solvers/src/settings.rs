@@ -139,15 +139,15 @@ impl Setting {
             Setting::Resolution => matches!(solver, K::BeliefMdp(_)),
             Setting::Seed => matches!(
                 solver,
-                K::Pbvi(_) | K::Perseus(_) | K::Pomcp(_) | K::Online(_)
+                K::Pbvi(_) | K::Perseus(_) | K::Pomcp(_) | K::BeliefTree(_)
             ),
             Setting::Points => matches!(solver, K::Pbvi(_) | K::Perseus(_)),
             Setting::Simulations
             | Setting::Depth
             | Setting::RolloutDepth
-            | Setting::Exploration => matches!(solver, K::Pomcp(_) | K::Online(_)),
+            | Setting::Exploration => matches!(solver, K::Pomcp(_) | K::BeliefTree(_)),
             Setting::Particles | Setting::Rollout => matches!(solver, K::Pomcp(_)),
-            Setting::TimePerStep | Setting::DecisionMemory => matches!(solver, K::Online(_)),
+            Setting::TimePerStep | Setting::DecisionMemory => matches!(solver, K::BeliefTree(_)),
         }
     }
 
@@ -163,6 +163,19 @@ impl Setting {
             Some((last, [])) => last.to_string(),
             Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
         }
+    }
+}
+
+impl SolverKind {
+    /// The settings that apply to this solver, in [`Setting::ALL`]'s order, without
+    /// `max-iterations` (which every solver takes): what `tandem solvers` and
+    /// `tandem.solvers()` list.
+    pub fn settings(&self) -> Vec<Setting> {
+        Setting::ALL
+            .iter()
+            .copied()
+            .filter(|s| s.applies(self) && *s != Setting::MaxIterations)
+            .collect()
     }
 }
 
@@ -600,7 +613,7 @@ impl SolverSpec {
                 p.rollout = s.rollout;
                 p.exploration = s.exploration;
             }
-            SolverKind::Online(o) => {
+            SolverKind::BeliefTree(o) => {
                 if let Some(seed) = s.seed {
                     o.seed = seed;
                 }

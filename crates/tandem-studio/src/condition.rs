@@ -75,7 +75,7 @@ pub struct Condition {
     pub robot: String,
     /// The episode's cut-off.
     pub horizon: u32,
-    /// Whether the robot plans at every step (`online`, `pomcp`, or a policy file of one).
+    /// Whether the robot plans at every step (`belief-tree`, `pomcp`, or a policy file of one).
     pub plans_online: bool,
     /// The grid as the page draws it.
     pub layout: Value,
@@ -124,7 +124,7 @@ pub fn prepare(
                 // The libraries name the command line's solver flag; a study names a robot.
                 e.message = e
                     .message
-                    .replace("`--solver online`", "`robot = \"online\"`");
+                    .replace("`--solver belief-tree`", "`robot = \"belief-tree\"`");
                 e.context(format!("condition {} (conditions[{i}])", spec.name))
             })
         })
@@ -169,7 +169,7 @@ fn prepare_one(
         } => {
             let solver = SolverSpec::from_settings(name, settings)
                 .map_err(|e| Error::usage(e.message(Spelling::Key)))?;
-            let enumerate = if solver.solver.is_online() {
+            let enumerate = if solver.solver.plans_online() {
                 Enumerate::Never
             } else {
                 Enumerate::Always
@@ -200,7 +200,7 @@ fn prepare_one(
                 model,
                 Arc::new(policy),
                 name.clone(),
-                solver.solver.is_online(),
+                solver.solver.plans_online(),
             )
         }
     };

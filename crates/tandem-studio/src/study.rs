@@ -21,9 +21,9 @@
 //! show_belief = true
 //!
 //! [[conditions]]
-//! name = "online"
+//! name = "belief-tree"
 //! scenario = "grid-6-k4"
-//! robot = { solver = "online", simulations = 300 }
+//! robot = { solver = "belief-tree", simulations = 300 }
 //! ```
 
 use std::collections::BTreeSet;
@@ -778,11 +778,18 @@ fn robot_table(
         return Err(source.error(
             span,
             field,
-            "a robot table names its solver (solver = \"online\") or its policy file \
+            "a robot table names its solver (solver = \"belief-tree\") or its policy file \
              (policy = \"robot.policy\")",
         ));
     };
-    let name = f.choice(&at(name), &key("solver"), &SolverKind::NAMES)?;
+    let names: Vec<&str> = SolverKind::NAMES
+        .iter()
+        .chain(SolverKind::ALIASES.iter().map(|(alias, _)| alias))
+        .copied()
+        .collect();
+    // An alias is recorded under the solver's one name.
+    let name = f.choice(&at(name), &key("solver"), &names)?;
+    let name = SolverKind::canonical(name).unwrap_or(name);
     let mut settings = Settings::default();
     let mut time_limit = None;
     for (k, v) in table {
@@ -935,7 +942,10 @@ mod tests {
         let RobotSpec::Solver { name, settings, .. } = &s.conditions[0].robot else {
             panic!("a solver")
         };
-        assert_eq!(name, "online");
+        assert_eq!(
+            name, "belief-tree",
+            "the alias online is recorded as belief-tree"
+        );
         assert_eq!(settings.simulations, Some(300));
         assert_eq!(
             settings.decision_memory,

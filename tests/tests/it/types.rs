@@ -111,7 +111,7 @@ fn every_solver_of_the_catalog_runs_on_a_typed_model() {
         spec("sarsop").max_iterations(200),
         spec("value-iteration"),
         SolverSpec::new(SolverKind::Pomcp(pomcp)),
-        SolverSpec::new(SolverKind::Online(OnlineSettings::new(
+        SolverSpec::new(SolverKind::BeliefTree(OnlineSettings::new(
             OnlineConfig::simulations(200),
         ))),
     ];
@@ -135,7 +135,7 @@ fn every_solver_of_the_catalog_runs_on_a_typed_model() {
     // same b0, over (type, intention) in Generative's numbering.
     let planner = Arc::new(DomainPlanner::new(Generative::new(dm.domain().clone())));
     let online = solve_online(
-        &SolverSpec::new(SolverKind::Online(OnlineSettings::new(
+        &SolverSpec::new(SolverKind::BeliefTree(OnlineSettings::new(
             OnlineConfig::simulations(200),
         ))),
         Arc::clone(&planner) as Arc<dyn OnlineModel>,

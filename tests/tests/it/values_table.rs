@@ -83,7 +83,7 @@ fn table_of(problem: &Problem, rows: &mut BTreeMap<String, String>, name: &str) 
     put("pomcp", SolverSpec::new(SolverKind::Pomcp(pomcp)));
     put(
         "online",
-        SolverSpec::new(SolverKind::Online(OnlineSettings::new(
+        SolverSpec::new(SolverKind::BeliefTree(OnlineSettings::new(
             OnlineConfig::simulations(300),
         ))),
     );

@@ -131,7 +131,7 @@ fn info_unenumerated(
     ];
     print!("{}", render::pairs(&rows));
     println!(
-        "not enumerated (above --max-memory): plan online with `--solver online`, or run \
+        "not enumerated (above --max-memory): plan online with `--solver belief-tree`, or run \
          `--baseline greedy`"
     );
     Ok(ExitCode::SUCCESS)

@@ -8,7 +8,7 @@ use anyhow::Result;
 use tandem_model::Scenario;
 
 use serde_json::json;
-use tandem_solvers::{Setting, SolverKind};
+use tandem_solvers::SolverKind;
 
 use super::print_json;
 use crate::UsageError;
@@ -45,32 +45,33 @@ pub fn scenario(name: &str) -> Result<ExitCode> {
 
 /// `tandem solvers`: the catalog, a row per solver with its settings' flags.
 pub fn solvers(as_json: bool) -> Result<ExitCode> {
-    let catalog: Vec<(&str, &str, Vec<&str>)> = SolverKind::NAMES
+    let catalog: Vec<(&str, SolverKind)> = SolverKind::NAMES
         .iter()
         .filter_map(|&name| SolverKind::from_name(name).map(|k| (name, k)))
-        .map(|(name, kind)| {
-            let settings = Setting::ALL
-                .iter()
-                .filter(|s| s.applies(&kind) && **s != Setting::MaxIterations)
-                .map(|s| s.name())
-                .collect();
-            (name, kind.description(), settings)
-        })
         .collect();
     if as_json {
         let solvers: Vec<_> = catalog
             .iter()
-            .map(|(name, what, settings)| {
-                json!({ "name": name, "description": what, "settings": settings })
+            .map(|(name, kind)| {
+                let settings: Vec<&str> = kind.settings().iter().map(|s| s.name()).collect();
+                json!({
+                    "name": name,
+                    "aliases": kind.aliases(),
+                    "description": kind.description(),
+                    "settings": settings,
+                })
             })
             .collect();
         print_json(&json!({ "solvers": solvers }))?;
         return Ok(ExitCode::SUCCESS);
     }
-    let width = catalog.iter().map(|(n, _, _)| n.len()).max().unwrap_or(0) + 2;
-    for (name, what, settings) in &catalog {
-        let flags: Vec<String> = settings.iter().map(|s| format!("--{s}")).collect();
-        println!("{name:width$}{what}");
+    let width = catalog.iter().map(|(n, _)| n.len()).max().unwrap_or(0) + 2;
+    for (name, kind) in &catalog {
+        let flags: Vec<String> = kind.settings().iter().map(|s| format!("--{s}")).collect();
+        println!("{name:width$}{}", kind.description());
+        for alias in kind.aliases() {
+            println!("{:width$}also called {alias}", "");
+        }
         println!("{:width$}settings: {}", "", flags.join(" "));
     }
     println!("(every solver also takes --max-iterations, --time-limit and --max-memory)");

@@ -115,7 +115,7 @@ fn observer(bar: &ProgressBar) -> impl FnMut(&Progress) + '_ {
 
 /// Runs the plan's solver on `model`, its progress on `bar`.
 pub fn run_solver(model: &Model, plan: &SolvePlan, bar: &ProgressBar) -> Result<Solved> {
-    if model.planner().is_some() && plan.spec.solver.is_online() {
+    if model.planner().is_some() && plan.spec.solver.plans_online() {
         bar.set_message(format!("{}: estimating the value at b0", plan.spec));
     }
     Ok(tandem_io::solve_model(
@@ -160,7 +160,7 @@ pub fn solve(args: SolveArgs, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     };
     let plan = plan(&args.solver, &flags, Arc::clone(&interrupt))?;
     // The online planners never enumerate a scenario: they plan on its generative model.
-    let enumerate = if plan.spec.solver.is_online() {
+    let enumerate = if plan.spec.solver.plans_online() {
         Enumerate::Never
     } else {
         Enumerate::Always

@@ -1,5 +1,5 @@
 //! The online planner and the greedy robot through the binary, on scenarios too large to
-//! enumerate: `info` reports their size bounds, `solve --solver online` writes its settings
+//! enumerate: `info` reports their size bounds, `solve --solver belief-tree` writes its settings
 //! at once, `simulate` and `watch` plan with it without enumerating anything (the same seed
 //! giving the same numbers), the enumerating solvers refuse naming `online`, and scenarios
 //! beyond the limits are refused naming them.
@@ -42,14 +42,15 @@ fn info_reports_a_scenario_too_large_to_enumerate_from_its_bounds() {
         "{}",
         r.stdout
     );
-    assert!(r.stdout.contains("--solver online"), "{}", r.stdout);
+    assert!(r.stdout.contains("--solver belief-tree"), "{}", r.stdout);
 }
 
 #[test]
 fn the_online_planner_plans_grid_20_k12_without_enumerating_it() {
     let dir = scratch();
     let policy = dir.join("online.policy");
-    // Solving writes the settings and estimates the value at b0 with one decision.
+    // Solving writes the settings and estimates the value at b0 with one decision; the
+    // planner's old name `online` is an alias of `belief-tree`, which reports give.
     let v = json(&[
         "solve",
         "grid-20-k12",
@@ -62,7 +63,7 @@ fn the_online_planner_plans_grid_20_k12_without_enumerating_it() {
         "--json",
     ]);
     assert_eq!(v["termination"], "online");
-    assert_eq!(v["solver"], "online");
+    assert_eq!(v["solver"], "belief-tree");
     assert!(v["value_b0"].as_f64().unwrap() > 0.0);
     assert!(v["policy_bytes"].as_u64().unwrap() < 1000);
     let simulate = || {
@@ -85,7 +86,7 @@ fn the_online_planner_plans_grid_20_k12_without_enumerating_it() {
         ])
     };
     let (a, b) = (simulate(), simulate());
-    assert_eq!(a["solver"], "online");
+    assert_eq!(a["solver"], "belief-tree");
     assert_eq!(a["episodes"], 3);
     assert_eq!(a["metrics"], b["metrics"]);
     // watch draws the same planner's episode.
@@ -112,7 +113,7 @@ fn the_online_planner_plans_grid_20_k12_without_enumerating_it() {
         s(&dir.join("q.policy")),
     ]);
     assert_eq!(r.code, 1);
-    assert!(r.stderr.contains("`--solver online`"), "{}", r.stderr);
+    assert!(r.stderr.contains("`--solver belief-tree`"), "{}", r.stderr);
 }
 
 #[test]
@@ -123,7 +124,7 @@ fn an_online_policy_follows_the_dynamics_not_the_name_and_a_time_budget_is_kept(
         "solve",
         "paper",
         "--solver",
-        "online",
+        "belief-tree",
         "--time-per-step",
         "5",
         "-o",

@@ -198,7 +198,7 @@ fn solver_flags_are_refused_where_they_do_not_apply() {
     for (args, message) in [
         (
             vec!["--solver", "qmdp", "--seed", "1"],
-            "--seed applies to pbvi, perseus, pomcp and online only, not to qmdp",
+            "--seed applies to pbvi, perseus, pomcp and belief-tree only, not to qmdp",
         ),
         (
             vec!["--solver", "pbvi", "--target-gap", "1e-3"],
@@ -210,7 +210,7 @@ fn solver_flags_are_refused_where_they_do_not_apply() {
         ),
         (
             vec!["--solver", "sarsop", "--simulations", "10"],
-            "--simulations applies to pomcp and online only, not to sarsop",
+            "--simulations applies to pomcp and belief-tree only, not to sarsop",
         ),
         (
             vec!["--solver", "pomcp", "--simulations", "0"],
@@ -227,11 +227,11 @@ fn solver_flags_are_refused_where_they_do_not_apply() {
         ),
         (
             vec!["--solver", "online", "--particles", "10"],
-            "--particles applies to pomcp only, not to online",
+            "--particles applies to pomcp only, not to belief-tree",
         ),
         (
             vec!["--solver", "pomcp", "--time-per-step", "10"],
-            "--time-per-step applies to online only, not to pomcp",
+            "--time-per-step applies to belief-tree only, not to pomcp",
         ),
         (
             vec!["--solver", "online", "--decision-memory", "64K"],

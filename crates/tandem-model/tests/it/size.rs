@@ -134,7 +134,7 @@ fn the_builder_refuses_past_the_limit_naming_the_online_planner() {
     .map(|&(name, limit)| {
         let e = DomainModel::new_within(Scenario::embedded(name).unwrap(), limit).unwrap_err();
         let msg = e.to_string();
-        assert!(msg.contains("--solver online") && msg.contains("--max-memory"));
+        assert!(msg.contains("--solver belief-tree") && msg.contains("--max-memory"));
         format!("{name}:\n    {msg}\n")
     })
     .collect();

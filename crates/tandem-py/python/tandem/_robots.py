@@ -1,6 +1,6 @@
 """What the environments and sweeps accept as a robot: a ``tandem.Robot``, a ``tandem.Policy``,
-a solver's name (``"qmdp"``, ``"online"``, ``"greedy"``...) or a dict of a solver and its
-settings (``{"solver": "online", "simulations": 200}``, with an optional ``"name"``)."""
+a solver's name (``"qmdp"``, ``"belief-tree"``, ``"greedy"``...) or a dict of a solver and its
+settings (``{"solver": "belief-tree", "simulations": 200}``, with an optional ``"name"``)."""
 
 from ._tandem import Error, Policy, Robot
 

@@ -74,8 +74,8 @@ def solve(
     decision_memory: Optional[_Size] = None,
 ) -> Policy:
     """Solves ``model`` with ``solver`` ("qmdp", "mmdp", "belief-mdp", "fib", "blind",
-    "pbvi", "perseus", "sarsop", "exact", "pomcp", "online", "value-iteration") and returns the
-    policy, with its ``report``. The settings are those of ``tandem solve``, each refused by
+    "pbvi", "perseus", "sarsop", "exact", "pomcp", "belief-tree" (alias "online"),
+    "value-iteration") and returns the policy, with its ``report``. The settings are those of ``tandem solve``, each refused by
     a solver it does not apply to: ``epsilon`` (residual target, 1e-6), ``target_gap``
     (sarsop: a gap, or "1%" of the lower bound; 1e-3), ``max_iterations``, ``time_limit``
     (seconds), ``max_memory`` (what a belief grid or a growing solver may take; "8G"),
@@ -83,9 +83,9 @@ def solve(
     (belief-mdp), ``points`` and ``seed`` (pbvi, perseus), ``upper`` (sarsop: "sawtooth" or
     "lp"), ``simulations``, ``particles``, ``depth``, ``rollout_depth``, ``rollout``
     ("model" or "uniform"), ``exploration`` and ``seed`` (pomcp; all but ``particles`` and
-    ``rollout`` also online, whose ``exploration`` is a fraction of the reward range),
-    ``time_per_step`` (online: milliseconds per decision instead of simulations) and
-    ``decision_memory`` (online: bytes or a size such as "64M" for one decision's tree).
+    ``rollout`` also belief-tree, whose ``exploration`` is a fraction of the reward range),
+    ``time_per_step`` (belief-tree: milliseconds per decision instead of simulations) and
+    ``decision_memory`` (belief-tree: bytes or a size such as "64M" for one decision's tree).
     The catalog maps them onto the solver exactly as ``tandem solve`` maps its flags, with
     the same messages (a keyword spelled ``points=`` where the command line says
     ``--points``).

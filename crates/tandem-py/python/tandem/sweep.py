@@ -4,7 +4,7 @@ episode in a ``pyarrow.Table`` and, when asked, a Parquet dataset partitioned by
 that a rerun resumes.
 
     from tandem.sweep import Sweep
-    sweep = Sweep(scenarios=["paper"], robots=["qmdp", {"solver": "online", "simulations": 100}],
+    sweep = Sweep(scenarios=["paper"], robots=["qmdp", {"solver": "belief-tree", "simulations": 100}],
                   humans=["closest-first", "random"], episodes=200, seeds=[0])
     table = sweep.run()                          # every core of this machine
     table = sweep.run(client, output="results")  # a Dask cluster; results/scenario=paper/...

@@ -324,7 +324,7 @@ fn gap_of(lower: Option<f64>, upper: Option<f64>) -> Option<f64> {
 
 /// A policy and the report of the run that computed it.
 #[derive(Clone, Debug)]
-pub struct Outcome<P> {
+pub struct RunOutput<P> {
     /// The policy.
     pub policy: P,
     /// The report.
@@ -345,7 +345,7 @@ pub fn run<S: Solver>(
     budget: &Budget,
     started: Instant,
     mut observer: impl FnMut(&Progress),
-) -> Outcome<S::Output> {
+) -> RunOutput<S::Output> {
     let name = solver.name();
     let mut iterations = 0u64;
     let mut residual = None;
@@ -393,7 +393,7 @@ pub fn run<S: Solver>(
         }
     };
     let solution = solver.finish();
-    Outcome {
+    RunOutput {
         report: Report {
             solver: name.to_string(),
             target: convergence.target,

@@ -1,4 +1,4 @@
-//! `online`: a belief-tree search with exact branching and Bellman backups, planning at
+//! `belief-tree`: a belief-tree search with exact branching and Bellman backups, planning at
 //! every decision on any [`OnlineModel`], behind the [`Policy`] trait.
 //!
 //! The tree's nodes are beliefs (x, b(y)); an action node lists every outcome (x', z) of the
@@ -69,7 +69,7 @@ impl std::fmt::Display for DecisionBudget {
     }
 }
 
-/// The settings of `online`, as policy files store them.
+/// The settings of `belief-tree`, as policy files store them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OnlineConfig {
     /// What a decision may spend.
@@ -373,7 +373,7 @@ impl OnlinePolicy {
     /// the heuristic values of leaves are discounted sums.
     pub fn new(model: Arc<dyn OnlineModel>, config: OnlineConfig) -> Result<Self, SolverError> {
         config.check()?;
-        crate::error::check_discounted("online", model.discount())?;
+        crate::error::check_discounted("belief-tree", model.discount())?;
         let (lo, hi) = model.reward_range();
         let range = if hi > lo { hi - lo } else { 1.0 };
         Ok(OnlinePolicy {
@@ -780,7 +780,7 @@ fn ucb(actions: &[ActionNode], n: u32, c: f64) -> usize {
     best
 }
 
-/// `online`'s "solve": it has no offline work. It checks the settings and estimates the
+/// `belief-tree`'s "solve": it has no offline work. It checks the settings and estimates the
 /// value at b0 by planning at each initial belief (weighted by its probability) with a
 /// generator seeded by `seed`, within `budget`. The stop, if the budget cut it short.
 pub(crate) fn estimate_b0(

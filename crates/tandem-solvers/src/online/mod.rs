@@ -4,7 +4,7 @@
 //! generative model, in tandem-model) as on an explicit `Momdp` ([`explicit`], with its
 //! bounds as heuristics):
 //!
-//! - [`belief_tree`]: `online`, a belief-tree search with exact branching on the outcomes of
+//! - [`belief_tree`]: `belief-tree`, a belief-tree search with exact branching on the outcomes of
 //!   each action and Bellman backups (DP-UCT), its leaves valued by the model's heuristic;
 //! - [`pomcp`]: POMCP (Silver & Veness 2010), particles and Monte-Carlo returns.
 

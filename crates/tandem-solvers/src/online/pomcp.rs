@@ -35,7 +35,7 @@
 //!
 //! The exploration constant c defaults (in [`PomcpConfig::for_online`]) to a tenth of the
 //! range of the model's immediate rewards, `(max R - min R) / 10` ([`EXPLORATION_SHARE`],
-//! the same share as `online`'s relative constant):
+//! the same share as `belief-tree`'s relative constant):
 //! the scale of the value differences UCB1 must weigh once rewards are exact expectations
 //! (Silver & Veness set c to the range of returns seen). The action is the visited one with
 //! the best Q (the first within 1e-9 of the best); the value estimate is that Q.

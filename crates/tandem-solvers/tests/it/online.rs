@@ -92,7 +92,7 @@ fn a_time_budget_plans_until_its_time_is_spent_and_an_interrupt_stops_it_at_once
 fn estimate(model: &Arc<Momdp>, simulations: u32) -> f64 {
     let mut settings = OnlineSettings::new(OnlineConfig::simulations(simulations));
     settings.seed = 4;
-    let spec = SolverSpec::new(SolverKind::Online(settings));
+    let spec = SolverSpec::new(SolverKind::BeliefTree(settings));
     common::run_spec(&spec, model).report.value_b0
 }
 
@@ -211,7 +211,8 @@ fn bad_settings_and_undiscounted_models_are_refused() {
     )
     .unwrap_err();
     assert!(
-        err.to_string().starts_with("online refuses this model"),
+        err.to_string()
+            .starts_with("belief-tree refuses this model"),
         "{err}"
     );
 }
@@ -269,7 +270,7 @@ fn the_catalog_estimates_the_value_at_b0_and_a_policy_file_keeps_the_settings() 
     let model = Arc::new(tiger());
     let mut settings = OnlineSettings::new(OnlineConfig::simulations(200));
     settings.seed = 4;
-    let spec = SolverSpec::new(SolverKind::Online(settings));
+    let spec = SolverSpec::new(SolverKind::BeliefTree(settings));
     let solved = common::run_spec(&spec, &model);
     assert_eq!(solved.report.termination, TerminationReason::Online);
     assert_eq!(solved.report.iterations, 0);
