@@ -42,17 +42,20 @@ pub const FRACTIONS: [f64; 3] = [0.10, 0.05, 0.01];
 pub const CHECKPOINTS: [f64; 4] = [1.0, 5.0, 10.0, 60.0];
 
 /// A time to a fraction is worse when it exceeds the baseline's by this factor and by
-/// [`TIME_FLOOR`]: two runs of the table on one commit, on this 2-core machine with another
-/// engineer's build on the second core, differed by up to 1.3 times on the times above a
-/// second (and far more, relatively, on times of milliseconds).
-pub const TIME_NOISE: f64 = 1.5;
+/// [`TIME_FLOOR`]. Measured: two runs of the table on one commit (a75d4c7) on this 2-core
+/// machine with nothing else running differed by up to 1.65 times on the times above a
+/// second (`grid-8` to 1%: 2.85 s and 4.71 s, its set-up 2.5 s and 4.2 s; `paper` 0.47 and
+/// 0.65 s; the others within 1.05 times), and far more, relatively, on times of
+/// milliseconds.
+pub const TIME_NOISE: f64 = 1.75;
 
 /// See [`TIME_NOISE`]: times within this many seconds of the baseline's are never worse.
 pub const TIME_FLOOR: f64 = 0.25;
 
 /// A gap after a checkpoint is worse when it exceeds the baseline's by more than this
-/// fraction of the value scale at b0 (the larger of |lower| and |upper|): the same two runs
-/// differed by up to 1% of it.
+/// fraction of the value scale at b0 (the larger of |lower| and |upper|). The same two runs
+/// differed by up to 0.5% of it (RockSample[7,8] after 1 s, `grid-8` after 5 s); a loaded
+/// machine runs fewer trials in the same time, so the margin is four times that.
 pub const GAP_NOISE: f64 = 0.02;
 
 /// The bounds at b0 after a checkpoint.

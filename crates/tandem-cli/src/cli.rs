@@ -6,6 +6,7 @@ use std::str::FromStr;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use tandem_humans::HumanKind;
+use tandem_humans::fit::FitKind;
 use tandem_pomdp::parse_bytes;
 use tandem_solvers::{Target, parse_target_gap};
 
@@ -127,7 +128,7 @@ pub enum Command {
     ExportPolicy(ExportPolicyArgs),
     /// Fit human types to recorded episodes (`simulate --traces`) and write them as a
     /// scenario's `[[human_types]]`.
-    Fit(crate::commands::FitArgs),
+    Fit(FitArgs),
     /// Run a sweep file (scenarios x robots x humans x seeds) and print its summary.
     ///
     /// With -o, one row per episode goes to a Parquet dataset there, partitioned by
@@ -498,4 +499,39 @@ pub struct ExportPolicyArgs {
     /// The output file (written by the rule of every output file).
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
+}
+
+/// `tandem fit`.
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    /// The scenario the episodes were recorded on: an embedded name or a scenario TOML file.
+    pub scenario: String,
+    /// Traces files (JSON lines, one episode a line, as `tandem simulate --traces` writes).
+    #[arg(required = true, value_name = "TRACES")]
+    pub traces: Vec<PathBuf>,
+    /// The number of types K, fitted by EM over episodes when above 1.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub types: usize,
+    /// The kinds a type may take, comma-separated: boltzmann, closest-first, random, fickle.
+    #[arg(
+        long,
+        value_name = "KINDS",
+        value_delimiter = ',',
+        default_value = "boltzmann,closest-first,random"
+    )]
+    pub kinds: Vec<FitKind>,
+    /// The seed of the starts of several types of one kind.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// Where to write the scenario with the fitted `[[human_types]]` (a scenario file that
+    /// `tandem solve` takes), atomically.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// The most memory the traces may take when read (a stream, such as a pipe, is read to
+    /// at most this), e.g. 500M or 16G.
+    #[arg(long, value_name = "SIZE", value_parser = parse_bytes, default_value = "8G")]
+    pub max_memory: u64,
 }

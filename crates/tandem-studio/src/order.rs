@@ -7,7 +7,28 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use tandem_pomdp::uniform_index;
 
-use crate::study::Order;
+/// How the conditions are ordered for a participant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Order {
+    /// As listed.
+    Fixed,
+    /// A permutation per participant, drawn from the study's seed.
+    Random,
+    /// A balanced Latin square (Williams): participant n plays row n of it, so that every
+    /// condition comes first, and follows every other, equally often.
+    LatinSquare,
+}
+
+impl Order {
+    /// The study file's spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Order::Fixed => "fixed",
+            Order::Random => "random",
+            Order::LatinSquare => "latin-square",
+        }
+    }
+}
 
 /// The order of `n` conditions for participant `number` (from 0, in order of arrival).
 pub fn blocks(order: Order, n: usize, number: u64, seed: u64) -> Vec<usize> {

@@ -38,28 +38,7 @@ use tandem_solvers::{
 };
 use toml::Spanned;
 
-/// How the conditions are ordered for a participant.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Order {
-    /// As listed.
-    Fixed,
-    /// A permutation per participant, drawn from the study's seed.
-    Random,
-    /// A balanced Latin square (Williams): participant n plays row n of it, so that every
-    /// condition comes first, and follows every other, equally often.
-    LatinSquare,
-}
-
-impl Order {
-    /// The study file's spelling.
-    pub fn name(self) -> &'static str {
-        match self {
-            Order::Fixed => "fixed",
-            Order::Random => "random",
-            Order::LatinSquare => "latin-square",
-        }
-    }
-}
+pub use crate::order::Order;
 
 /// When the world advances.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

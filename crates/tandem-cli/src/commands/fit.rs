@@ -1,57 +1,20 @@
 //! `tandem fit`: fitting human types to recorded episodes (`tandem simulate --traces`, the
 //! studio's export), written as a scenario with `[[human_types]]`.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::Result;
-use clap::Args;
 use serde_json::{Value, json};
-use tandem_humans::fit::{Fit, FitConfig, FitKind, fit as fit_types};
+use tandem_humans::fit::{Fit, FitConfig, fit as fit_types};
 use tandem_io::{Output, load_scenario, model_file, read_traces};
 use tandem_model::{Domain, Scenario};
-use tandem_pomdp::parse_bytes;
 
 use super::{limits, print_json};
 use crate::UsageError;
+use crate::cli::FitArgs;
 use crate::render;
-
-/// `tandem fit`.
-#[derive(Debug, Args)]
-pub struct FitArgs {
-    /// The scenario the episodes were recorded on: an embedded name or a scenario TOML file.
-    pub scenario: String,
-    /// Traces files (JSON lines, one episode a line, as `tandem simulate --traces` writes).
-    #[arg(required = true, value_name = "TRACES")]
-    pub traces: Vec<PathBuf>,
-    /// The number of types K, fitted by EM over episodes when above 1.
-    #[arg(long, value_name = "K", default_value_t = 1)]
-    pub types: usize,
-    /// The kinds a type may take, comma-separated: boltzmann, closest-first, random, fickle.
-    #[arg(
-        long,
-        value_name = "KINDS",
-        value_delimiter = ',',
-        default_value = "boltzmann,closest-first,random"
-    )]
-    pub kinds: Vec<FitKind>,
-    /// The seed of the starts of several types of one kind.
-    #[arg(long, value_name = "S", default_value_t = 0)]
-    pub seed: u64,
-    /// Where to write the scenario with the fitted `[[human_types]]` (a scenario file that
-    /// `tandem solve` takes), atomically.
-    #[arg(short, long, value_name = "FILE")]
-    pub output: PathBuf,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    pub json: bool,
-    /// The most memory the traces may take when read (a stream, such as a pipe, is read to
-    /// at most this), e.g. 500M or 16G.
-    #[arg(long, value_name = "SIZE", value_parser = parse_bytes, default_value = "8G")]
-    pub max_memory: u64,
-}
 
 /// Runs `tandem fit`: the output is checked against the scenario file and every traces file
 /// before anything is read.

@@ -38,8 +38,6 @@ use crate::cli::{BaselineArg, Command, ModelArgs};
 use crate::flags;
 use crate::progress::spinner;
 
-pub use fit::FitArgs;
-
 /// Runs a subcommand.
 pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
     match command {
