@@ -60,10 +60,12 @@ def prepare(d, kind):
     if setup == "fifo":
         os.mkfifo(out)
         return "out", []
-    if setup == "device":
-        # A device node of our own in the scratch directory, never one of the system's.
+    if setup in ("device", "full device"):
+        # A device node of our own in the scratch directory, never one of the system's: the
+        # null device's numbers, or the full device's.
+        minor = 3 if setup == "device" else 7
         try:
-            os.mknod(out, stat.S_IFCHR | 0o666, os.makedev(1, 3))
+            os.mknod(out, stat.S_IFCHR | 0o666, os.makedev(1, minor))
         except PermissionError:
             return None
         assert stat.S_ISCHR(os.lstat(out).st_mode)

@@ -890,22 +890,9 @@ fn every_bad_input_gets_its_exit_code_and_a_clear_message() {
             "more than the memory limit of 1000000000 bytes (lower the resolution or raise the limit); \
              --max-memory sets the limit",
         ),
-        // Output files: never replace a device, an input, a read-only file or a directory.
-        case(
-            "output onto a full device",
-            vec![],
-            &[
-                "solve",
-                "tiger.pomdp",
-                "--solver",
-                "qmdp",
-                "-o",
-                "/dev/full",
-            ],
-            1,
-            "cannot write /dev/full: No space left on device",
-        )
-        .keeps(&["/dev/full"]),
+        // Output files: never replace an input, a read-only file or a directory (devices,
+        // the full one included, are rows of fixtures/outputs.toml: nodes made in a scratch
+        // directory, never the system's).
         case(
             "output equal to the input model",
             vec![],

@@ -511,6 +511,8 @@ fn watch_draws_in_place_only_on_a_terminal_that_understands_it() {
     // Into a pipe (as here): the same plain frames as --frames, without waiting between them.
     assert_eq!(ok(&watch), frames);
     // On a terminal (util-linux `script` gives the command one): codes, unless TERM=dumb.
+    // `script` writes its typescript to a file of the scratch directory (never a device).
+    let typescript = scratch().join("typescript");
     let on_terminal = |term: &str| {
         let command = format!(
             "{} {} --delay 0",
@@ -518,7 +520,8 @@ fn watch_draws_in_place_only_on_a_terminal_that_understands_it() {
             watch.join(" ")
         );
         let out = std::process::Command::new("script")
-            .args(["-qec", &command, "/dev/null"])
+            .args(["-qec", &command])
+            .arg(&typescript)
             .env("TERM", term)
             .output()
             .expect("script runs");

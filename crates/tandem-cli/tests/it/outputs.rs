@@ -169,12 +169,13 @@ fn mkfifo(path: &Path) {
     assert!(made.success(), "mkfifo {}", path.display());
 }
 
-/// Makes a character device node with the null device's numbers at `path` (in a scratch
-/// directory: never a device of the system), if this user may.
-fn mknod_null(path: &Path) -> bool {
+/// Makes a character device node with the numbers `minor` of major 1 (3: the null device,
+/// 7: the full device) at `path`, in a scratch directory (never a device of the system), if
+/// this user may.
+fn mknod(path: &Path, minor: &str) -> bool {
     let made = Command::new("mknod")
         .arg(path)
-        .args(["c", "1", "3"])
+        .args(["c", "1", minor])
         .status()
         .is_ok_and(|s| s.success());
     made && std::fs::metadata(path).is_ok_and(|m| m.file_type().is_char_device())
@@ -212,8 +213,8 @@ fn prepare(dir: &Path, kind: &Kind, writer: &Writer) -> Option<(String, Vec<Path
             mkfifo(&out);
             ("out".into(), vec![])
         }
-        "device" => {
-            if !mknod_null(&out) {
+        "device" | "full device" => {
+            if !mknod(&out, if kind.setup == "device" { "3" } else { "7" }) {
                 return None;
             }
             ("out".into(), vec![out])

@@ -30,7 +30,8 @@ fn serve(args: &[&str]) -> Served {
         .args(["--progress", "none"])
         .env_remove("TANDEM_ADMIN_TOKEN")
         .stdout(Stdio::piped())
-        .stderr(Stdio::null())
+        // Its stderr goes to a file of a scratch directory (never a device).
+        .stderr(std::fs::File::create(scratch_dir("serve-stderr").join("stderr")).unwrap())
         .spawn()
         .expect("the binary runs");
     let stdout = child.stdout.take().unwrap();

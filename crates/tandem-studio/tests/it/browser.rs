@@ -9,7 +9,7 @@
 //! (`CI` set), where it fails: `.ci/run` installs the browser.
 
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
 use rand_chacha::ChaCha8Rng;
@@ -68,10 +68,12 @@ impl Driver {
             .local_addr()
             .unwrap()
             .port();
+        // Its output goes to a log beside the profile, in the test's scratch directory.
+        let log = std::fs::File::create(profile.with_file_name("chromedriver.log")).unwrap();
         let child = Command::new(driver)
             .arg(format!("--port={port}"))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
+            .stdout(log.try_clone().unwrap())
+            .stderr(log)
             .spawn()
             .expect("chromedriver starts");
         let addr = format!("127.0.0.1:{port}").parse().unwrap();
