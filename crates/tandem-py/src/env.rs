@@ -17,8 +17,8 @@ use pyo3::types::{PyDict, PyTuple};
 use tandem_humans::{DrivenHuman, Human, HumanInput, HumanKind};
 use tandem_model::{Action, Domain, Generative, Status};
 use tandem_sim::{
-    DomainView, DomainWorld, EpisodeMetrics, GenerativeWorld, Outcome, ScenarioWorld, Stepper,
-    World, event_names, text,
+    DomainView, DomainWorld, EpisodeMetrics, GenerativeWorld, MetricValue, Outcome, ScenarioWorld,
+    Stepper, World, event_names, text,
 };
 
 use crate::error::error;
@@ -231,18 +231,13 @@ fn intention_marginal(sim: &Sim, model: &tandem_io::Model, k: usize, out: &mut [
 /// An episode's metrics as a dict, with `tandem.simulate`'s names.
 fn metrics_dict<'py>(py: Python<'py>, m: &EpisodeMetrics) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("steps", m.steps)?;
-    d.set_item("discounted_return", m.discounted_return)?;
-    d.set_item("total_return", m.total_return)?;
-    d.set_item("conflicts", m.conflicts)?;
-    d.set_item("collisions", m.collisions)?;
-    d.set_item("human_blocked", m.human_blocked)?;
-    d.set_item("took_intended", m.took_intended)?;
-    d.set_item("bumps", m.bumps)?;
-    d.set_item("robot_deliveries", m.robot_deliveries)?;
-    d.set_item("human_deliveries", m.human_deliveries)?;
-    d.set_item("completed", m.completed)?;
-    d.set_item("belief_resets", m.belief_resets)?;
+    for (name, value) in m.named() {
+        match value {
+            MetricValue::Count(n) => d.set_item(name, n)?,
+            MetricValue::Real(v) => d.set_item(name, v)?,
+            MetricValue::Flag(b) => d.set_item(name, b)?,
+        }
+    }
     if let Some(t) = m.type_posterior {
         d.set_item("type_posterior", t)?;
     }

@@ -19,7 +19,9 @@ use pyo3::types::{PyBytes, PyDict, PyString, PyTuple};
 use tandem_humans::HumanKind;
 use tandem_io::{Enumerate, Limits, Spelling};
 use tandem_model::{Generative, GreedyRobot};
-use tandem_sim::{DomainWorld, EpisodeMetrics, GenerativeWorld, World, run_episode_until};
+use tandem_sim::{
+    DomainWorld, EpisodeMetrics, GenerativeWorld, MetricValue, World, run_episode_until,
+};
 use tandem_solvers::policy_file::{self, PolicyFile, PolicyPayload};
 use tandem_solvers::{Budget, Settings, SolvedPolicy, SolverSpec};
 
@@ -693,11 +695,9 @@ fn episodes_in<W: World>(
     Ok(out)
 }
 
-/// One integer metric, read off an episode's metrics.
-type IntColumn = fn(&EpisodeMetrics) -> i64;
-
 /// The episodes' metrics as numpy columns, with their indices from `start`, in the order
-/// of `tandem simulate`'s metrics.
+/// of `tandem simulate`'s metrics: counts as integers, returns as floats, `completed` as
+/// booleans.
 pub(crate) fn columns<'py>(
     py: Python<'py>,
     start: u64,
@@ -705,38 +705,33 @@ pub(crate) fn columns<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let n = episodes.len() as u64;
-    let int = |f: IntColumn| PyArray1::from_vec(py, episodes.iter().map(f).collect());
-    let float =
-        |f: fn(&EpisodeMetrics) -> f64| PyArray1::from_vec(py, episodes.iter().map(f).collect());
     d.set_item(
         "episode",
         PyArray1::from_vec(py, (start..start + n).collect()),
     )?;
-    d.set_item("steps", int(|m| m.steps.into()))?;
-    d.set_item("discounted_return", float(|m| m.discounted_return))?;
-    d.set_item("total_return", float(|m| m.total_return))?;
-    let counts: [(&str, IntColumn); 8] = [
-        ("conflicts", |m| m.conflicts.into()),
-        ("collisions", |m| m.collisions.into()),
-        ("human_blocked", |m| m.human_blocked.into()),
-        ("took_intended", |m| m.took_intended.into()),
-        ("bumps", |m| m.bumps.into()),
-        ("robot_deliveries", |m| m.robot_deliveries.into()),
-        ("human_deliveries", |m| m.human_deliveries.into()),
-        ("belief_resets", |m| m.belief_resets.into()),
-    ];
-    for (name, f) in counts {
-        d.set_item(name, int(f))?;
+    let named: Vec<_> = episodes.iter().map(EpisodeMetrics::named).collect();
+    // Each column's kind, the same for every episode (the default metrics' kinds).
+    for (i, (name, kind)) in EpisodeMetrics::default().named().into_iter().enumerate() {
+        let column = named.iter().map(|m| m[i].1);
+        match kind {
+            // A u32 count is exact as an f64.
+            MetricValue::Count(_) => {
+                let counts: Vec<i64> = column.map(|v| v.as_f64() as i64).collect();
+                d.set_item(name, PyArray1::from_vec(py, counts))?
+            }
+            MetricValue::Real(_) => {
+                let values: Vec<f64> = column.map(MetricValue::as_f64).collect();
+                d.set_item(name, PyArray1::from_vec(py, values))?
+            }
+            MetricValue::Flag(_) => {
+                let flags: Vec<bool> = column.map(|v| v == MetricValue::Flag(true)).collect();
+                d.set_item(name, PyArray1::from_vec(py, flags))?
+            }
+        }
     }
-    d.set_item(
-        "completed",
-        PyArray1::from_vec(py, episodes.iter().map(|m| m.completed).collect()),
-    )?;
     if !episodes.is_empty() && episodes.iter().all(|m| m.type_posterior.is_some()) {
-        d.set_item(
-            "type_posterior",
-            float(|m| m.type_posterior.unwrap_or(f64::NAN)),
-        )?;
+        let posteriors: Vec<f64> = episodes.iter().filter_map(|m| m.type_posterior).collect();
+        d.set_item("type_posterior", PyArray1::from_vec(py, posteriors))?;
     }
     Ok(d)
 }

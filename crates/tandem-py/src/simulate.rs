@@ -334,9 +334,6 @@ pub fn simulate(
     }
 }
 
-/// One per-episode metric, read off an episode's metrics.
-type Column = fn(&EpisodeMetrics) -> f64;
-
 fn to_simulation(
     py: Python<'_>,
     model: &Model,
@@ -352,22 +349,9 @@ fn to_simulation(
         metrics.set_item(name, Metric::from(stat))?;
     }
     let per_episode = PyDict::new(py);
-    let columns: [(&str, Column); 12] = [
-        ("steps", |m| m.steps as f64),
-        ("discounted_return", |m| m.discounted_return),
-        ("total_return", |m| m.total_return),
-        ("conflicts", |m| m.conflicts as f64),
-        ("collisions", |m| m.collisions as f64),
-        ("human_blocked", |m| m.human_blocked as f64),
-        ("took_intended", |m| m.took_intended as f64),
-        ("bumps", |m| m.bumps as f64),
-        ("robot_deliveries", |m| m.robot_deliveries as f64),
-        ("human_deliveries", |m| m.human_deliveries as f64),
-        ("completed", |m| m.completed as u8 as f64),
-        ("belief_resets", |m| m.belief_resets as f64),
-    ];
-    for (name, value) in columns {
-        let values: Vec<f64> = result.episodes.iter().map(|(_, m)| value(m)).collect();
+    let named: Vec<_> = result.episodes.iter().map(|(_, m)| m.named()).collect();
+    for (i, name) in EpisodeMetrics::NAMES.into_iter().enumerate() {
+        let values: Vec<f64> = named.iter().map(|m| m[i].1.as_f64()).collect();
         per_episode.set_item(name, PyArray1::from_vec(py, values))?;
     }
     per_episode.set_item(

@@ -89,7 +89,68 @@ pub struct EpisodeMetrics {
     pub type_posterior: Option<f64>,
 }
 
+/// One metric of an episode as what it is: a count, a real number or a yes/no (front ends
+/// that write metrics as typed columns or dicts keep counts as integers).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MetricValue {
+    /// A count of steps or events.
+    Count(u32),
+    /// A return.
+    Real(f64),
+    /// Whether something happened (`completed`).
+    Flag(bool),
+}
+
+impl MetricValue {
+    /// The value as a number (a flag is 0 or 1).
+    pub fn as_f64(self) -> f64 {
+        match self {
+            MetricValue::Count(n) => n.into(),
+            MetricValue::Real(v) => v,
+            MetricValue::Flag(b) => u8::from(b).into(),
+        }
+    }
+}
+
 impl EpisodeMetrics {
+    /// The names of [`EpisodeMetrics::named`], in its order: `tandem simulate`'s metrics,
+    /// then `belief_resets`.
+    pub const NAMES: [&'static str; 12] = [
+        "steps",
+        "discounted_return",
+        "total_return",
+        "conflicts",
+        "collisions",
+        "human_blocked",
+        "took_intended",
+        "bumps",
+        "robot_deliveries",
+        "human_deliveries",
+        "completed",
+        "belief_resets",
+    ];
+
+    /// Every metric but `type_posterior` (which only typed scenarios have), by name, in the
+    /// order of [`EpisodeMetrics::NAMES`].
+    pub fn named(&self) -> [(&'static str, MetricValue); 12] {
+        use MetricValue::{Count, Flag, Real};
+        let values = [
+            Count(self.steps),
+            Real(self.discounted_return),
+            Real(self.total_return),
+            Count(self.conflicts),
+            Count(self.collisions),
+            Count(self.human_blocked),
+            Count(self.took_intended),
+            Count(self.bumps),
+            Count(self.robot_deliveries),
+            Count(self.human_deliveries),
+            Flag(self.completed),
+            Count(self.belief_resets),
+        ];
+        std::array::from_fn(|i| (Self::NAMES[i], values[i]))
+    }
+
     pub(crate) fn record(&mut self, t: u32, discount_t: f64, reward: f64, ev: Events) {
         self.steps = t + 1;
         self.discounted_return += discount_t * reward;

@@ -2,7 +2,7 @@
 //! flag can be wrong, each with the exit code and the message a user gets. Nothing may
 //! panic, print a backtrace, or leave a file half written.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use tandem_solvers::policy_file::{FORMAT_VERSION, MAGIC, checksum};
@@ -75,25 +75,10 @@ fn file(name: &'static str, content: impl Into<Vec<u8>>) -> Vec<(&'static str, V
     vec![(name, content.into())]
 }
 
-fn scratch(tag: &str) -> PathBuf {
-    let dir =
-        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("bad-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 fn tandem(dir: &Path, args: &[String]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tandem"))
-        .current_dir(dir)
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8(out.stderr).unwrap(),
-    )
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let run = common::tandem_in(dir, &args);
+    (run.code, run.stderr)
 }
 
 /// A symbolic link at `at` to `target`.
@@ -123,7 +108,7 @@ fn assemble(version: u32, payload: &[u8]) -> Vec<u8> {
 
 #[test]
 fn every_bad_input_gets_its_exit_code_and_a_clear_message() {
-    let dir = scratch("table");
+    let dir = common::scratch_dir("bad-table");
     std::fs::write(dir.join("tiger.pomdp"), TIGER).unwrap();
     // A real policy for Tiger, to damage.
     let (code, err) = tandem(

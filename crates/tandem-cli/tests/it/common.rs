@@ -17,8 +17,18 @@ pub struct Run {
 
 /// Runs `tandem args` to its end (without `RUST_BACKTRACE`, as a user would).
 pub fn tandem(args: &[&str]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_tandem"))
+    run(Command::new(env!("CARGO_BIN_EXE_tandem")).args(args))
+}
+
+/// Runs `tandem args` in the directory `dir`, as [`tandem`] does.
+pub fn tandem_in(dir: &Path, args: &[&str]) -> Run {
+    run(Command::new(env!("CARGO_BIN_EXE_tandem"))
         .args(args)
+        .current_dir(dir))
+}
+
+fn run(command: &mut Command) -> Run {
+    let out = command
         .env_remove("RUST_BACKTRACE")
         .output()
         .expect("the binary runs");

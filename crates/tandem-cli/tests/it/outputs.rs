@@ -86,18 +86,10 @@ const WRITERS: [Writer; 5] = [
     },
 ];
 
-/// Runs the binary in `dir`.
+/// Runs the binary in `dir`: its exit code and stderr.
 fn tandem_in(dir: &Path, args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tandem"))
-        .args(args)
-        .current_dir(dir)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let run = common::tandem_in(dir, args);
+    (run.code, run.stderr)
 }
 
 /// A scratch directory with every writer's inputs: Tiger, its QMDP policy, `paper` as a

@@ -490,3 +490,43 @@ fn an_interrupted_batch_keeps_only_finished_episodes_and_does_not_wait_for_the_o
     assert_eq!(r.summary.steps.mean, 100.0);
     assert_eq!(policy.calls.load(Ordering::Relaxed), 250);
 }
+
+#[test]
+fn every_named_metric_is_its_field_and_the_summary_means_them() {
+    let a = tandem_sim::EpisodeMetrics {
+        steps: 7,
+        completed: true,
+        discounted_return: 1.5,
+        total_return: 2.0,
+        conflicts: 3,
+        collisions: 1,
+        human_blocked: 1,
+        took_intended: 1,
+        bumps: 4,
+        robot_deliveries: 2,
+        human_deliveries: 1,
+        belief_resets: 5,
+        type_posterior: None,
+    };
+    let b = tandem_sim::EpisodeMetrics {
+        steps: 9,
+        ..Default::default()
+    };
+    use tandem_sim::MetricValue::{Count, Flag, Real};
+    let named = a.named();
+    assert_eq!(named[0], ("steps", Count(7)));
+    assert_eq!(named[1], ("discounted_return", Real(1.5)));
+    assert_eq!(named[7], ("bumps", Count(4)));
+    assert_eq!(named[10], ("completed", Flag(true)));
+    assert_eq!(named[11], ("belief_resets", Count(5)));
+    let names: Vec<&str> = named.iter().map(|(n, _)| *n).collect();
+    assert_eq!(names, tandem_sim::EpisodeMetrics::NAMES);
+    // The summary's metrics are the first eleven, in the same order, with the same values.
+    let summary = tandem_sim::Summary::of([a.clone(), b.clone()].iter());
+    for (i, (name, stat)) in summary.metrics().into_iter().enumerate() {
+        let (n, va) = a.named()[i];
+        let (_, vb) = b.named()[i];
+        assert_eq!(name, n);
+        assert_eq!(stat.mean, (va.as_f64() + vb.as_f64()) / 2.0, "{name}");
+    }
+}
