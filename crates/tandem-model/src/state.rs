@@ -51,6 +51,11 @@ impl Action {
             Action::Wait => "wait",
         }
     }
+
+    /// The action of a lower-case [`Action::name`].
+    pub fn from_name(name: &str) -> Option<Action> {
+        Action::ALL.into_iter().find(|a| a.name() == name)
+    }
 }
 
 impl fmt::Display for Action {

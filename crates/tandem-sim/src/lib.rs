@@ -474,7 +474,7 @@ pub fn episode_record(
             .map(|&s| ['f', 'r', 'h', 'b'][s as usize])
             .collect(),
     };
-    let action = |name: &str| Action::ALL.into_iter().find(|a| a.name() == name);
+    let action = Action::from_name;
     let mut steps = Vec::with_capacity(trace.steps.len());
     for s in &trace.steps {
         steps.push(RecordedStep {

@@ -70,8 +70,8 @@ pub struct Condition {
     pub models: Models,
     /// The robot.
     pub policy: Arc<dyn Policy>,
-    /// The robot's name as the export records it: the solver, `greedy`, or the solver of a
-    /// policy file.
+    /// The robot's name as the export records it: the solver, `greedy`, or a policy file's
+    /// solver and path (`"qmdp (robot.policy)"`).
     pub robot: String,
     /// The episode's cut-off.
     pub horizon: u32,

@@ -28,7 +28,7 @@ use tokio::sync::Semaphore;
 use crate::assets;
 use crate::condition::Condition;
 use crate::replay::Replays;
-use crate::session::{Context, Refused, Session, StepRequest, Stepped, random_id};
+use crate::session::{Bucket, Context, Refused, Session, StepRequest, Stepped, random_id};
 use crate::store::{self, Store};
 use crate::study::{StepMode, Study};
 
@@ -74,8 +74,13 @@ impl Latencies {
         self.total += 1;
     }
 
-    fn summary(&self) -> Value {
-        let mut s = self.samples.clone();
+    /// The quantiles of the window, sorted from a copy taken under the lock and released
+    /// before the sort (every step records into it).
+    fn summary(latencies: &Mutex<Latencies>) -> Value {
+        let (mut s, total) = {
+            let l = lock(latencies);
+            (l.samples.clone(), l.total)
+        };
         s.sort_unstable();
         let q = |p: f64| -> Value {
             if s.is_empty() {
@@ -85,7 +90,7 @@ impl Latencies {
             json!(f64::from(s[i]) / 1000.0)
         };
         json!({
-            "steps": self.total,
+            "steps": total,
             "window": s.len(),
             "p50_ms": q(0.50),
             "p90_ms": q(0.90),
@@ -93,12 +98,6 @@ impl Latencies {
             "max_ms": s.last().map(|&m| f64::from(m) / 1000.0),
         })
     }
-}
-
-/// A global token bucket (new participants).
-struct Bucket {
-    tokens: f64,
-    at: Instant,
 }
 
 /// Everything the handlers share.
@@ -162,10 +161,11 @@ impl App {
             sessions: Mutex::new(sessions),
             participants: Mutex::new(participants),
             next_number: tokio::sync::Mutex::new(next),
-            new_participants: Mutex::new(Bucket {
-                tokens: 2.0 * NEW_PARTICIPANTS_PER_SECOND,
-                at: Instant::now(),
-            }),
+            new_participants: Mutex::new(Bucket::with_burst(
+                NEW_PARTICIPANTS_PER_SECOND,
+                2.0 * NEW_PARTICIPANTS_PER_SECOND,
+                Instant::now(),
+            )),
             cpu: Arc::new(Semaphore::new(cores)),
             latencies: Mutex::new(Latencies::default()),
             compute: Mutex::new(Latencies::default()),
@@ -330,24 +330,25 @@ async fn create_session(State(app): State<Arc<App>>, body: Bytes) -> Response {
         let slot = slot.lock().await;
         return json_response(StatusCode::OK, session_body(&slot, &app, true));
     }
-    {
-        let mut b = lock(&app.new_participants);
-        let now = Instant::now();
-        let dt = now.saturating_duration_since(b.at).as_secs_f64();
-        b.tokens =
-            (b.tokens + dt * NEW_PARTICIPANTS_PER_SECOND).min(2.0 * NEW_PARTICIPANTS_PER_SECOND);
-        b.at = now;
-        if b.tokens < 1.0 {
-            return error(
-                StatusCode::TOO_MANY_REQUESTS,
-                "too many new participants at once: try again in a second",
-            );
-        }
-        b.tokens -= 1.0;
+    if !lock(&app.new_participants).take(Instant::now()) {
+        return error(
+            StatusCode::TOO_MANY_REQUESTS,
+            "too many new participants at once: try again in a second",
+        );
     }
+    // As a task of its own, for the reason a step is (see [`step`]): a participant's rows
+    // committed but the number not taken would make every later join reuse the number.
+    match tokio::spawn(join(app, req.participant)).await {
+        Ok(response) => response,
+        Err(_) => error(StatusCode::INTERNAL_SERVER_ERROR, "the join failed"),
+    }
+}
+
+/// A new participant's session, to its commit (see [`create_session`]).
+async fn join(app: Arc<App>, participant: String) -> Response {
     let mut next = app.next_number.lock().await;
     // Created by a concurrent request while this one waited.
-    let existing = lock(&app.participants).get(&req.participant).cloned();
+    let existing = lock(&app.participants).get(&participant).cloned();
     if let Some(id) = existing
         && let Some(slot) = app.slot(&id)
     {
@@ -362,7 +363,7 @@ async fn create_session(State(app): State<Arc<App>>, body: Bytes) -> Response {
     let number = *next;
     let started = Session::start(
         number,
-        req.participant.clone(),
+        participant.clone(),
         id.clone(),
         &app.ctx(),
         crate::clock::now_ms(),
@@ -382,7 +383,7 @@ async fn create_session(State(app): State<Arc<App>>, body: Bytes) -> Response {
     };
     let body = session_body(&slot, &app, false);
     lock(&app.sessions).insert(id.clone(), Arc::new(tokio::sync::Mutex::new(slot)));
-    lock(&app.participants).insert(req.participant, id);
+    lock(&app.participants).insert(participant, id);
     json_response(StatusCode::OK, body)
 }
 
@@ -418,7 +419,7 @@ async fn step(State(app): State<Arc<App>>, Path(id): Path<String>, body: Bytes) 
         Ok(b) => b,
         Err(e) => return e,
     };
-    let Some(action) = Action::ALL.into_iter().find(|a| a.name() == body.action) else {
+    let Some(action) = Action::from_name(&body.action) else {
         return error(
             StatusCode::BAD_REQUEST,
             format!(
@@ -430,6 +431,28 @@ async fn step(State(app): State<Arc<App>>, Path(id): Path<String>, body: Bytes) 
     let Some(slot) = app.slot(&id) else {
         return no_session();
     };
+    let request = StepRequest {
+        action,
+        t: body.t,
+        episode: body.episode,
+    };
+    // The step, its commit and its bookkeeping run as a task of their own, which the
+    // request only awaits: a client that goes away mid-step (which drops this handler's
+    // future) cannot leave a step decided but never committed, which a retry of the same
+    // `t` would then be told was stored.
+    match tokio::spawn(step_session(app, slot, request, started)).await {
+        Ok(response) => response,
+        Err(_) => error(StatusCode::INTERNAL_SERVER_ERROR, "the step failed"),
+    }
+}
+
+/// A step of one session, to its commit (see [`step`]).
+async fn step_session(
+    app: Arc<App>,
+    slot: Arc<tokio::sync::Mutex<Slot>>,
+    request: StepRequest,
+    started: Instant,
+) -> Response {
     let slot = slot.lock_owned().await;
     if slot.broken {
         return error(
@@ -437,11 +460,6 @@ async fn step(State(app): State<Arc<App>>, Path(id): Path<String>, body: Bytes) 
             "this session's last step could not be saved; the server must be restarted",
         );
     }
-    let request = StepRequest {
-        action,
-        t: body.t,
-        episode: body.episode,
-    };
     let compute = move |mut slot: tokio::sync::OwnedMutexGuard<Slot>, app: &App| {
         let computing = Instant::now();
         let r = slot
@@ -616,8 +634,8 @@ async fn summary(State(app): State<Arc<App>>, headers: HeaderMap) -> Response {
             "participants": participants,
             "episodes": episodes,
             "replays": app.replays.keys(),
-            "step_latency": lock(&app.latencies).summary(),
-            "step_compute": lock(&app.compute).summary(),
+            "step_latency": Latencies::summary(&app.latencies),
+            "step_compute": Latencies::summary(&app.compute),
         })
         .to_string(),
     )
@@ -694,4 +712,68 @@ pub(crate) async fn serve(
     };
     watcher.abort();
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ONLINE: &str = r#"
+title = "dropped"
+episodes = 1
+rate_limit = 1000
+
+[[conditions]]
+name = "online"
+scenario = "paper"
+robot = { solver = "belief-tree", simulations = 5000 }
+"#;
+
+    async fn body_json(response: Response) -> Value {
+        let bytes = axum::body::to_bytes(response.into_body(), 1 << 20)
+            .await
+            .unwrap();
+        serde_json::from_slice(&bytes).unwrap()
+    }
+
+    /// A step's handler dropped while the online robot decides (a client gone, a shutdown
+    /// past its grace period): the step is committed all the same, and the retry of its `t`,
+    /// answered with the stored result, tells the truth.
+    #[test]
+    fn a_step_dropped_mid_decision_is_committed_before_its_retry_is_answered() {
+        let dir = std::env::temp_dir().join(format!("tandem-studio-drop-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let db = dir.join("study.db");
+        let study = Study::parse(ONLINE, "study.toml", &dir).unwrap();
+        let studio =
+            crate::Studio::start(study, None, crate::Options::local(&db), &mut |_| {}).unwrap();
+        let app = Arc::clone(&studio.app);
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .enable_all()
+            .build()
+            .unwrap();
+        runtime.block_on(async {
+            let joined = create_session(
+                State(Arc::clone(&app)),
+                Bytes::from(r#"{"participant": "gone"}"#),
+            )
+            .await;
+            let id = body_json(joined).await["session"]
+                .as_str()
+                .unwrap()
+                .to_string();
+            for t in 0..3 {
+                let body = Bytes::from(json!({ "action": "west", "t": t }).to_string());
+                let request = step(State(Arc::clone(&app)), Path(id.clone()), body.clone());
+                let dropped = tokio::time::timeout(Duration::from_millis(1), request).await;
+                assert!(dropped.is_err(), "the decision took under a millisecond");
+                let retry = step(State(Arc::clone(&app)), Path(id.clone()), body).await;
+                assert_eq!(retry.status(), StatusCode::OK);
+                assert_eq!(body_json(retry).await["state"]["t"], t + 1);
+                let stored = store::step_counts(&db).unwrap();
+                assert_eq!(stored[0].episodes, [(0, t + 1, t + 1)], "after step {t}");
+            }
+        });
+    }
 }

@@ -32,7 +32,6 @@ struct Live {
     condition: usize,
     stepper: Stepper<ScenarioWorld<'static>>,
     input: HumanInput,
-    score: f64,
     started_ms: u64,
 }
 
@@ -43,8 +42,9 @@ struct Last {
     response: String,
 }
 
-/// A token bucket: `rate` steps a second, bursts of up to `burst`.
-struct Bucket {
+/// A token bucket: `rate` a second, bursts of up to `burst` (a session's steps, the
+/// server's new participants).
+pub(crate) struct Bucket {
     rate: f64,
     burst: f64,
     tokens: f64,
@@ -52,8 +52,13 @@ struct Bucket {
 }
 
 impl Bucket {
+    /// A session's: its burst from its rate.
     fn new(rate: f64, now: Instant) -> Bucket {
-        let burst = rate.clamp(2.0, 10.0).max(rate / 2.0);
+        Bucket::with_burst(rate, rate.clamp(2.0, 10.0).max(rate / 2.0), now)
+    }
+
+    /// Full, with bursts of up to `burst`.
+    pub(crate) fn with_burst(rate: f64, burst: f64, now: Instant) -> Bucket {
         Bucket {
             rate,
             burst,
@@ -62,7 +67,8 @@ impl Bucket {
         }
     }
 
-    fn take(&mut self, now: Instant) -> bool {
+    /// Takes a token if there is one.
+    pub(crate) fn take(&mut self, now: Instant) -> bool {
         let dt = now.saturating_duration_since(self.at).as_secs_f64();
         self.tokens = (self.tokens + dt * self.rate).min(self.burst);
         self.at = now;
@@ -269,6 +275,14 @@ impl Session {
 
     /// The state the page draws.
     pub fn state(&self, ctx: &Context<'_>) -> Value {
+        let mut state = self.changing_state(ctx);
+        state["layout"] = ctx.conditions[self.live.condition].layout.clone();
+        state
+    }
+
+    /// The state without the layout, which never changes within an episode: the page has
+    /// it from the session's state, and a step's answer leaves it out.
+    fn changing_state(&self, ctx: &Context<'_>) -> Value {
         let c = &ctx.conditions[self.live.condition];
         let stepper = &self.live.stepper;
         let mut state = json!({
@@ -279,9 +293,8 @@ impl Session {
             "condition": c.spec.name,
             "finished": self.finished(),
             "episode_over": stepper.finished(),
-            "score": self.live.score,
+            "score": self.live.stepper.metrics().total_return,
             "horizon": stepper.horizon(),
-            "layout": c.layout,
             "show_belief": c.spec.show_belief,
             "step": match ctx.study.step {
                 StepMode::Turn => "turn",
@@ -303,7 +316,7 @@ impl Session {
 
     /// Takes a step (or gives the stored response of a retry). The session has moved on
     /// when this returns `New`; the caller commits its writes before sending the response,
-    /// and drops the session (to reload it from the database) if the commit fails.
+    /// and marks the session broken (refusing its later steps) if the commit fails.
     pub fn step(
         &mut self,
         req: StepRequest,
@@ -356,7 +369,6 @@ impl Session {
             .stepper
             .step(robot)
             .map_err(|e| Refused::Failed(e.to_string()))?;
-        live.score += out.reward;
         let t = live.stepper.t() - 1;
         let done = live.stepper.finished();
         let events = event_keys(out.events);
@@ -380,16 +392,11 @@ impl Session {
                 finished_ms: now_ms,
                 completed: live.stepper.completed(),
                 steps: live.stepper.t(),
-                total_return: live.score,
+                total_return: live.stepper.metrics().total_return,
                 end_x: recorded_x(c, live.stepper.world()),
             });
         }
-        // The layout never changes within an episode: the page has it from the session's
-        // state, and a step's answer leaves it out.
-        let mut state = self.state(ctx);
-        if let Some(o) = state.as_object_mut() {
-            o.remove("layout");
-        }
+        let state = self.changing_state(ctx);
         let mut response = json!({
             "state": state,
             "robot_action": Action::from_index(robot).name(),
@@ -484,11 +491,9 @@ impl Session {
                     )));
                 }
                 live.input.set(step.human);
-                let out = live
-                    .stepper
+                live.stepper
                     .step(step.robot.index())
                     .map_err(|e| Error::failure(format!("{}: {e}", who())))?;
-                live.score += out.reward;
                 session.last = Some(Last {
                     episode: i,
                     t: step.t,
@@ -537,7 +542,6 @@ fn live(
         condition,
         stepper,
         input,
-        score: 0.0,
         started_ms,
     })
 }

@@ -329,7 +329,7 @@ pub struct SavedEpisode {
     pub started_ms: u64,
     /// Whether it ended.
     pub finished: bool,
-    /// Its steps in order: (t, x before, human, robot, received, response).
+    /// Its steps in order.
     pub steps: Vec<SavedStep>,
 }
 
@@ -438,7 +438,8 @@ impl Store {
         &self.path
     }
 
-    /// Commits `ops` together; the future resolves once they are on disk (or failed).
+    /// Commits `ops` together; the future resolves once they are committed (on the disk
+    /// with `sync = "full"`; safe from a crash of the server with `normal`), or failed.
     pub async fn commit(&self, ops: Vec<Op>) -> Result<()> {
         let (reply, answer) = tokio::sync::oneshot::channel();
         let sent = self
@@ -533,7 +534,8 @@ fn write_loop(mut conn: Connection, jobs: mpsc::Receiver<Job>, path: &Path) {
             }
         }
     }
-    // Every sender is gone: the connection closes, checkpointing the log.
+    // Every sender is gone: the writer's connection closes (the checkpointer's thread
+    // truncates the log).
     if let Err((_, e)) = conn.close() {
         let _ = (path, e);
     }
@@ -643,12 +645,9 @@ fn apply(conn: &Connection, op: &Op) -> rusqlite::Result<()> {
 }
 
 fn action_of(name: &str) -> rusqlite::Result<Action> {
-    Action::ALL
-        .into_iter()
-        .find(|a| a.name() == name)
-        .ok_or_else(|| {
-            rusqlite::Error::InvalidColumnType(0, name.to_string(), rusqlite::types::Type::Text)
-        })
+    Action::from_name(name).ok_or_else(|| {
+        rusqlite::Error::InvalidColumnType(0, name.to_string(), rusqlite::types::Type::Text)
+    })
 }
 
 fn x_of(text: &str) -> rusqlite::Result<RecordedX> {

@@ -626,3 +626,50 @@ fn a_shutdown_during_steps_commits_every_acknowledged_step_and_half_writes_none(
         assert!(n > 0, "{who} stepped before the shutdown");
     }
 }
+
+/// A client that sends a step and closes its connection before the answer (a reload, a lost
+/// network): the step, decided by an online robot on a worker thread, is made once and
+/// committed, its retry gets the stored result, and a restart on the same database finds
+/// it. (A handler dropped mid-step is `server.rs`'s unit test.)
+#[test]
+fn a_step_whose_client_went_away_is_committed_and_its_retry_stored() {
+    use std::io::Write;
+    let dir = scratch_dir("went-away");
+    let toml = PAPER_QMDP.replace(
+        "robot = \"qmdp\"",
+        "robot = { solver = \"belief-tree\", simulations = 2000 }",
+    );
+    let server = Server::start(&toml, &dir);
+    let mut c = server.client();
+    let (s, _) = join(&mut c, "gone");
+    for t in 0..3u64 {
+        let body = json!({ "action": "west", "t": t }).to_string();
+        let mut raw = std::net::TcpStream::connect(server.addr).unwrap();
+        write!(
+            raw,
+            "POST /api/sessions/{s}/step HTTP/1.1\r\nHost: {}\r\nContent-Type: \
+             application/json\r\nContent-Length: {}\r\n\r\n{body}",
+            server.addr,
+            body.len()
+        )
+        .unwrap();
+        raw.shutdown(std::net::Shutdown::Both).unwrap();
+        drop(raw);
+        // The retry waits for the step in flight (the session's lock), then is answered
+        // with the stored result: the step was made once.
+        let retry = step(&mut c, &s, "west", t);
+        assert_eq!(retry.status, 200, "{}", retry.body);
+        assert_eq!(retry.json()["state"]["t"], t + 1);
+    }
+    server.stop();
+    let server = Server::start(&toml, &dir);
+    let state = server
+        .client()
+        .get(&format!("/api/sessions/{s}"))
+        .unwrap()
+        .json();
+    assert_eq!(
+        state["state"]["t"], 3,
+        "every step the retries were told of is stored"
+    );
+}
