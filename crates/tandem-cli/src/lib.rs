@@ -6,7 +6,7 @@
 //!
 //! Exit codes: 0 on success, 1 when a command fails (a missing or bad file, a policy for
 //! another model), 2 for a usage error (an unknown name, a bad flag value), 130 when
-//! interrupted.
+//! interrupted, 141 when the reader of stdout left (`| head`), as SIGPIPE would.
 
 pub mod cli;
 mod commands;

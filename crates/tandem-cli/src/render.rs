@@ -1,4 +1,5 @@
-//! Text rendering: grid drawings, belief bars, frames of an episode and aligned tables.
+//! Text rendering: frames of an episode and aligned tables, drawn with `tandem_sim::text`'s
+//! grids and belief bars (shared with Python's `render_mode="ansi"`).
 //! Plain characters only, no terminal control codes, so output can be piped and tested.
 
 use std::fmt::Write;

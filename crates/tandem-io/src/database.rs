@@ -4,7 +4,8 @@
 //! still holds: a device, FIFO, socket or directory is refused (never written to or
 //! replaced), a read-only file is refused even as root, a link is followed, and a database
 //! that is one of the work's inputs (the study file, a scenario, a policy) is refused before
-//! any work. SQLite's companion files (`FILE-wal`, `FILE-shm`) are held to the same rule.
+//! any work. SQLite's companion files (`FILE-wal`, `FILE-shm`, `FILE-journal`) are held to the same
+//! rule.
 
 use std::fs;
 use std::os::unix::fs::MetadataExt;
@@ -72,7 +73,7 @@ pub fn database_to_read(path: &Path) -> Result<PathBuf> {
     Ok(at)
 }
 
-/// SQLite's `-wal` and `-shm` files beside the database: regular files or none.
+/// SQLite's `-wal`, `-shm` and `-journal` files beside the database: regular files or none.
 fn companions(shown: &str, at: &Path) -> Result<()> {
     for suffix in ["-wal", "-shm", "-journal"] {
         let mut name = at.as_os_str().to_os_string();

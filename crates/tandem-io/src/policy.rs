@@ -1,6 +1,7 @@
 //! Policy files read against their model and written: tandem's own (bincode behind a
-//! checksummed header, [`tandem_solvers::policy_file`]) and SARSOP's `.policy` XML (alpha
-//! vectors with an action and an observed value each), told apart by their first bytes.
+//! checksummed header, [`tandem_solvers::policy_file`]) and SARSOP's `.policy` (alpha
+//! vectors with an action and an observed value each, as XML or in SARSOP's older plane
+//! format), told apart by their first bytes.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -33,7 +34,7 @@ fn cannot(path: &Path) -> String {
 }
 
 /// The policy in `bytes` (read from `path`, which messages name), checked against the
-/// model: tandem's own policy file, or SARSOP's `.policy` XML. On a scenario that was not
+/// model: tandem's own policy file, or SARSOP's `.policy` (XML or the plane format). On a scenario that was not
 /// enumerated only an online planner's file applies.
 pub fn policy_from_bytes(
     path: &Path,

@@ -98,7 +98,8 @@ pub fn target_kind(target: Target) -> &'static str {
     }
 }
 
-/// A solve's report as `tandem solve --json` writes it (and Python's `Report.to_dict`).
+/// A solve's report as `tandem solve --json` writes it (Python's `Report.to_dict` has the
+/// same keys).
 pub fn report_json(report: &Report) -> Value {
     json!({
         "solver": report.solver,

@@ -54,7 +54,7 @@ pub fn run(command: Command, interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
         Command::Fit(args) => fit::fit(args, interrupt),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Serve(args) => serve::serve(args, interrupt),
-        Command::Study { command } => study::study(command, interrupt),
+        Command::Study { command } => study::study(command),
     }
 }
 
@@ -98,7 +98,8 @@ pub(crate) fn with_threads<T: Send>(
 
 pub(crate) fn print_json(value: &Value) -> Result<()> {
     let mut out = std::io::stdout().lock();
-    serde_json::to_writer_pretty(&mut out, value)?;
+    // As the io::Error it wraps, so that a closed stdout (`| head`) is seen as one.
+    serde_json::to_writer_pretty(&mut out, value).map_err(std::io::Error::from)?;
     writeln!(out)?;
     Ok(())
 }

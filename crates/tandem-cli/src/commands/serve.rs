@@ -33,16 +33,7 @@ fn report(bar: &ProgressBar, event: Startup<'_>) {
         Startup::Solving { condition, solver } => {
             bar.set_message(format!("{condition}: solving with {solver}"))
         }
-        Startup::Progress(p) => bar.set_message(format!(
-            "iteration {}{}  {:.1} s",
-            p.iteration,
-            match (p.residual, p.gap) {
-                (Some(r), _) => format!("  residual {r:.3e}"),
-                (None, Some(g)) => format!("  gap {g:.3e}"),
-                _ => String::new(),
-            },
-            p.elapsed.as_secs_f64()
-        )),
+        Startup::Progress(p) => bar.set_message(super::solve::progress_message(p)),
         Startup::Ready { condition, robot } => {
             bar.println(format!("condition {condition}: robot {robot}, ready"))
         }

@@ -93,24 +93,28 @@ pub fn plan(args: &SolverArgs, flags: &RunFlags, interrupt: Arc<AtomicBool>) -> 
     Ok(SolvePlan { spec, budget })
 }
 
+/// A solve's progress as the spinner shows it: the iteration, the residual or the gap, the
+/// bounds at b0, the time.
+pub(super) fn progress_message(p: &Progress) -> String {
+    let measure = match (p.residual, p.gap) {
+        (Some(r), _) => format!("  residual {r:.3e}"),
+        (None, Some(g)) => format!("  gap {g:.3e}"),
+        (None, None) => String::new(),
+    };
+    let bounds = match (p.lower_b0, p.upper_b0) {
+        (Some(lo), Some(up)) => format!("  bounds [{lo:.6}, {up:.6}]"),
+        (Some(lo), None) => format!("  lower {lo:.6}"),
+        _ => String::new(),
+    };
+    format!(
+        "iteration {}{measure}{bounds}  {:.1} s",
+        p.iteration,
+        p.elapsed.as_secs_f64()
+    )
+}
+
 fn observer(bar: &ProgressBar) -> impl FnMut(&Progress) + '_ {
-    move |p: &Progress| {
-        let measure = match (p.residual, p.gap) {
-            (Some(r), _) => format!("  residual {r:.3e}"),
-            (None, Some(g)) => format!("  gap {g:.3e}"),
-            (None, None) => String::new(),
-        };
-        let bounds = match (p.lower_b0, p.upper_b0) {
-            (Some(lo), Some(up)) => format!("  bounds [{lo:.6}, {up:.6}]"),
-            (Some(lo), None) => format!("  lower {lo:.6}"),
-            _ => String::new(),
-        };
-        bar.set_message(format!(
-            "iteration {}{measure}{bounds}  {:.1} s",
-            p.iteration,
-            p.elapsed.as_secs_f64()
-        ))
-    }
+    move |p: &Progress| bar.set_message(progress_message(p))
 }
 
 /// Runs the plan's solver on `model`, its progress on `bar`.

@@ -2,8 +2,6 @@
 //! `tandem simulate --traces` writes with the study's fields, which `tandem fit` reads.
 
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 
 use anyhow::Result;
 use tandem_io::{Output, database_to_read};
@@ -11,7 +9,7 @@ use tandem_io::{Output, database_to_read};
 use crate::cli::StudyCommand;
 
 /// `tandem study`.
-pub fn study(command: StudyCommand, _interrupt: Arc<AtomicBool>) -> Result<ExitCode> {
+pub fn study(command: StudyCommand) -> Result<ExitCode> {
     match command {
         StudyCommand::Export(args) => {
             let output = Output::flag("-o", &args.output);

@@ -928,3 +928,18 @@ fn a_closed_pipe_ends_the_output_quietly() {
         out.status
     );
 }
+
+/// `tandem solvers --json` into a pipe whose reader is already gone: exit 141, as a program
+/// killed by SIGPIPE, and nothing on stderr (the JSON writer's error is seen as the pipe's).
+#[test]
+fn json_into_a_closed_pipe_ends_quietly_with_141() {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tandem"))
+        .args(["solvers", "--json"])
+        .stdout(writer)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(141), "{:?}", out);
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "");
+}
