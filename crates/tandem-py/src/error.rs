@@ -105,7 +105,7 @@ pub fn error(message: impl Into<String>) -> PyErr {
 
 /// A `tandem.Interrupted` (a `KeyboardInterrupt`) carrying the partial result in `partial`.
 pub fn interrupted(py: Python<'_>, message: &str, partial: Bound<'_, PyAny>) -> PyErr {
-    let err = Interrupted::new_err(message.to_string());
+    let err = Interrupted::new_err(tandem_io::printable(message));
     // As for `Error`'s attributes, this cannot fail on a fresh exception instance.
     let _ = err.value(py).setattr("partial", partial);
     err

@@ -343,6 +343,9 @@ fn table_arg<'py>(
             return Ok(TableArg::Sparse(raw, None));
         }
     }
+    if let Some(shape) = shape_of(&arg) {
+        check_dense(table, &shape, max_bytes)?;
+    }
     let dense: PyArrayLike3<'_, f64, AllowTypeChange> = arg.extract().map_err(|_| {
         error(format!(
             "{table} must be a dense array of three dimensions, a scipy sparse matrix, or a \
@@ -352,6 +355,13 @@ fn table_arg<'py>(
     let (a, b, c) = dense.as_array().dim();
     check_dense(table, &[a, b, c], max_bytes)?;
     Ok(TableArg::Dense(dense, [a, b, c]))
+}
+
+/// The shape of an array-like that has one (a numpy array, of any dtype), read before numpy
+/// converts it to float64: a broadcast float32 array of 10^10 entries takes no memory until
+/// then.
+fn shape_of(arg: &Bound<'_, PyAny>) -> Option<Vec<usize>> {
+    arg.getattr("shape").ok()?.extract().ok()
 }
 
 /// Refuses, before reading it, a dense table whose entries as float64 would take more than
@@ -397,7 +407,7 @@ impl Model {
         py: Python<'_>,
         transitions: &Bound<'_, PyAny>,
         observations: &Bound<'_, PyAny>,
-        rewards: PyArrayLike2<'_, f64, AllowTypeChange>,
+        rewards: &Bound<'_, PyAny>,
         discount: f64,
         start: PyArrayLike1<'_, f64, AllowTypeChange>,
         states: Option<Vec<String>>,
@@ -407,6 +417,12 @@ impl Model {
         max_memory: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Model> {
         let limit = max_bytes(max_memory)?;
+        if let Some(shape) = shape_of(rewards) {
+            check_dense("R", &shape, limit)?;
+        }
+        let rewards: PyArrayLike2<'_, f64, AllowTypeChange> = rewards
+            .extract()
+            .map_err(|_| error("R must be a dense array of two dimensions (S, A)"))?;
         let (n_s, n_a) = rewards.as_array().dim();
         check_dense("R", &[n_s, n_a], limit)?;
         if n_s == 0 || n_a == 0 {

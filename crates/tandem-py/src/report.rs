@@ -1,5 +1,5 @@
 //! `tandem.Report`: what a solve computed and why it stopped, with the keys of `tandem solve
-//! --json` (`tandem-io`'s `report_json` is the one writer of those words).
+//! --json` (`tandem-io`'s `report_json`; `test_solve.py` holds `to_dict` to the same keys).
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

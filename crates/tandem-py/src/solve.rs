@@ -89,14 +89,14 @@ pub(crate) fn target_gap(arg: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Targ
 /// Solves `model` with `solver` (any of tandem's: "qmdp", "mmdp", "belief-mdp", "fib",
 /// "blind", "pbvi", "perseus", "sarsop", "exact", "pomcp", "belief-tree" (alias "online"),
 /// "value-iteration") and returns the `Policy`, whose `report` says what the run computed.
-/// Settings are those of `tandem solve`, each refused by a solver it does not apply to: `epsilon` (the residual target,
-/// 1e-6 by default), `target_gap` (sarsop: a gap, or a percentage of the lower bound as
+/// Settings are those of `tandem solve`, each refused by a solver it does not apply to:
+/// `epsilon` (the residual target, 1e-6 by default), `target_gap` (sarsop: a gap, or a percentage of the lower bound as
 /// "1%"; 1e-3 by default), `max_iterations`, `time_limit` (seconds), `max_memory` (bytes
 /// or "8G": what a belief grid, or what pbvi, perseus and sarsop grow, may take),
 /// `threads` (for parallel sweeps), `sweep` ("gauss-seidel" or "jacobi"), `resolution`
 /// (belief-mdp), `points` and `seed` (pbvi, perseus), `simulations`, `particles`, `depth`,
-/// `rollout_depth`, `exploration` and `seed` (pomcp; all but `particles` also belief-tree, whose
-/// `exploration` is a fraction of the reward range).
+/// `rollout_depth`, `exploration` and `seed` (pomcp; all but `particles` also belief-tree,
+/// whose `exploration` is a fraction of the reward range).
 ///
 /// The GIL is released while it runs. Ctrl-C stops the solver within a second and raises
 /// `tandem.Interrupted` (a `KeyboardInterrupt`) whose `partial` attribute is the best

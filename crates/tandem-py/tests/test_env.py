@@ -321,6 +321,15 @@ def test_bad_input_is_a_tandem_error(paper, qmdp, tiger):
         tandem.env.make("paper", render_mode="human")
     with pytest.raises(tandem.Error, match="did you mean"):
         tandem.env.make("papr")
+    # A solved robot acts in its own scenario, and a scenario named beside it must be it.
+    with pytest.raises(tandem.Error, match="the robot acts in paper, not in grid-3"):
+        tandem.env.make("grid-3", robot=qmdp)
+    with pytest.raises(tandem.Error, match="the robot acts in paper, not in grid-3"):
+        tandem.env.parallel_env("grid-3", robot=qmdp)
+    assert tandem.env.make(robot=qmdp).agent == "human"
+    # enumerate= with tandem's robot is refused before anything is loaded or solved.
+    with pytest.raises(tandem.Error, match="enumerate= applies"):
+        tandem.env.make("no-such-scenario", robot="qmdp", enumerate=True)
     grid3 = tandem.load("grid-3")
     with pytest.raises(tandem.Error, match="not on this environment"):
         env.policy_action(tandem.solve(grid3, "qmdp"))

@@ -33,6 +33,22 @@ def test_a_broadcast_array_of_ten_billion_entries_is_refused_before_it_is_read()
         )
 
 
+def test_a_broadcast_array_of_another_dtype_is_sized_before_numpy_converts_it():
+    # numpy would first convert a float32 or integer array to a float64 copy of 80 GB.
+    s = 100_000
+    o = np.broadcast_to(np.float64(1.0), (1, s, 1))
+    start = np.full(s, 1.0 / s)
+    for dtype in (np.float32, np.int8):
+        t = np.broadcast_to(dtype(1), (1, s, s))
+        with pytest.raises(tandem.Error, match="T has shape \\[1, 100000, 100000\\]"):
+            tandem.Model.from_arrays(t, o, np.zeros((s, 1)), 0.95, start)
+        r = np.broadcast_to(dtype(0), (s, s))
+        with pytest.raises(tandem.Error, match="R has shape \\[100000, 100000\\]"):
+            tandem.Model.from_arrays(np.ones((1, 2, 2)) / 2, o, r, 0.95, start)
+    with pytest.raises(tandem.Error, match="R must be a dense array of two dimensions"):
+        tandem.Model.from_arrays(np.ones((1, 2, 2)) / 2, np.ones((1, 2, 1)), "R", 0.95, [0.5, 0.5])
+
+
 def test_a_pickle_that_declares_billions_of_states_is_refused_as_its_text_is():
     text = "discount: 0.95\nvalues: reward\nstates: 4000000000\nactions: 2\nobservations: 2\n"
     with pytest.raises(tandem.Error) as from_text:

@@ -57,6 +57,8 @@ def test_paper_qmdp_equals_the_command_line_to_1e_9(cli, cli_solve, paper):
     assert abs(got.report.value_b0 - expected["value_b0"]) <= 1e-9
     assert got.report.iterations == expected["iterations"]
     mine = got.report.to_dict()
+    # The same keys as the command line's report, but for what only a written file has.
+    assert set(mine) == set(expected) - {"model", "output", "policy_bytes"}
     for key in ["solver", "termination", "iterations", "residual", "residual_target",
                 "target_kind", "value_b0", "lower_b0", "upper_b0", "gap_b0", "grid_vertices"]:
         assert mine[key] == expected[key], key

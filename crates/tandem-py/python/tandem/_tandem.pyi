@@ -75,8 +75,9 @@ def solve(
 ) -> Policy:
     """Solves ``model`` with ``solver`` ("qmdp", "mmdp", "belief-mdp", "fib", "blind",
     "pbvi", "perseus", "sarsop", "exact", "pomcp", "belief-tree" (alias "online"),
-    "value-iteration") and returns the policy, with its ``report``. The settings are those of ``tandem solve``, each refused by
-    a solver it does not apply to: ``epsilon`` (residual target, 1e-6), ``target_gap``
+    "value-iteration") and returns the policy, with its ``report``. The settings are those
+    of ``tandem solve``, each refused by a solver it does not apply to: ``epsilon``
+    (residual target, 1e-6), ``target_gap``
     (sarsop: a gap, or "1%" of the lower bound; 1e-3), ``max_iterations``, ``time_limit``
     (seconds), ``max_memory`` (what a belief grid or a growing solver may take; "8G"),
     ``threads`` (1 to 256), ``sweep`` ("gauss-seidel" or "jacobi"), ``resolution``

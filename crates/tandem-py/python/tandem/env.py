@@ -67,11 +67,16 @@ def _check_render_mode(render_mode):
 
 
 def _core(scenario, human, robot, belief, horizon, max_memory, enumerate):
-    robot = robot_of(scenario, robot, max_memory=max_memory)
     if robot is not None and enumerate is not None:
         raise Error("enumerate= applies to the learner's robot: tandem's robot decides it")
+    # A robot given solved acts in its own scenario: a scenario named beside it must be the
+    # same one (the native side checks); one given by name is solved for the scenario.
+    solved = isinstance(robot, (_tandem.Robot, _tandem.Policy))
+    if scenario is None and not solved:
+        scenario = "paper"
+    robot = robot_of(scenario, robot, max_memory=max_memory)
     return _tandem._Env(
-        None if robot is not None else scenario,
+        scenario if robot is None or solved else None,
         human=human,
         robot=robot,
         belief=belief,
@@ -122,7 +127,9 @@ class ArrangeEnv(_Frames, gymnasium.Env):
     ``robot=`` (a ``tandem.Robot``, a ``tandem.Policy``, a solver's name, or a dict of a
     solver and its settings) tandem plays the robot and the learner is the human, its
     partner. ``belief=True`` adds the robot's belief over the intentions to the
-    observation; ``horizon`` defaults to the scenario's; a scenario given by name is
+    observation; ``scenario`` defaults to ``paper``, or to the scenario a solved robot
+    (a ``tandem.Robot`` or ``tandem.Policy``) acts in, and must be that one if given beside
+    it; ``horizon`` defaults to the scenario's; a scenario given by name is
     enumerated if it fits ``max_memory`` and otherwise tracked through its generative
     model (``grid-10-k8`` and larger); ``enumerate=False`` never builds it (the learner
     needs no model: only ``policy_action`` with a ``tandem.Policy`` does), ``True``
@@ -132,7 +139,7 @@ class ArrangeEnv(_Frames, gymnasium.Env):
 
     def __init__(
         self,
-        scenario="paper",
+        scenario=None,
         human=None,
         robot=None,
         *,
@@ -179,7 +186,6 @@ class ArrangeEnv(_Frames, gymnasium.Env):
         return self._core.events()
 
 
-
 try:
     from pettingzoo import ParallelEnv as _ParallelEnv
 except ImportError:  # PettingZoo is optional: parallel_env says what to install
@@ -194,7 +200,8 @@ if _ParallelEnv is not None:
         for tandem's human; ``robot=`` a ``tandem.Robot``, a ``tandem.Policy``, a solver's
         name or a dict, for tandem's robot). The agents share the scenario's reward. The
         robot's observation ends with its belief with ``belief=True``; the human's never
-        does."""
+        does. ``scenario``, ``horizon``, ``max_memory`` and ``enumerate=`` are as for
+        ``ArrangeEnv``."""
 
         metadata = {
             "name": "tandem_arrange_v0",
@@ -205,7 +212,7 @@ if _ParallelEnv is not None:
 
         def __init__(
             self,
-            scenario="paper",
+            scenario=None,
             human=None,
             robot=None,
             *,
@@ -282,14 +289,13 @@ if _ParallelEnv is not None:
             """Nothing to release."""
 
 
-
-def make(scenario="paper", human=None, robot=None, **kwargs):
+def make(scenario=None, human=None, robot=None, **kwargs):
     """The Gymnasium environment of ``scenario`` (see ``ArrangeEnv``), without Gymnasium's
     wrappers (``gymnasium.make(ENV_ID, ...)`` adds them)."""
     return ArrangeEnv(scenario, human, robot, **kwargs)
 
 
-def parallel_env(scenario="paper", human=None, robot=None, **kwargs):
+def parallel_env(scenario=None, human=None, robot=None, **kwargs):
     """The PettingZoo parallel environment of ``scenario`` (see ``ParallelArrangeEnv``), as
     PettingZoo's own environments spell it."""
     if _ParallelEnv is None:

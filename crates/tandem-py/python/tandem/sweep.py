@@ -217,14 +217,17 @@ class Sweep:
         files += [Path(self._path(s)) for s in self.scenarios]
         return [f for f in files if f is not None and f.exists()]
 
-    def _digest(self, scenario, robot_index):
-        h = hashlib.sha256()
-        h.update(_tandem.__version__.encode())
+    def _scenario_key(self, scenario):
+        """What a scenario puts into its tasks' digests: its file's text, or its name."""
         path = self._path(scenario)
         if Path(path).exists():
-            h.update(_tandem._read_text(path, max_memory=self.max_memory).encode())
-        else:
-            h.update(scenario.encode())
+            return _tandem._read_text(path, max_memory=self.max_memory).encode()
+        return scenario.encode()
+
+    def _digest(self, scenario_key, robot_index):
+        h = hashlib.sha256()
+        h.update(_tandem.__version__.encode())
+        h.update(scenario_key)
         robot = self.robots[robot_index]
         spec = robot if isinstance(robot, (str, dict)) else repr(robot)
         h.update(json.dumps(spec, sort_keys=True, default=str).encode())
@@ -235,8 +238,9 @@ class Sweep:
         """Every task, in the table's order: scenario, robot, human, seed, episodes."""
         out = []
         for scenario in self.scenarios:
+            key = self._scenario_key(scenario)  # read once, for every robot
             for r, name in enumerate(self._robot_names):
-                digest = self._digest(scenario, r)
+                digest = self._digest(key, r)
                 for human in self.humans:
                     for seed in self.seeds:
                         for start in range(0, self.episodes, self.chunk):
@@ -270,6 +274,8 @@ class Sweep:
         task. Ctrl-C stops the local workers within a step; what finished is kept."""
         pa = _pyarrow()
         tasks = self.tasks()
+        #: How many tasks the sweep has (``computed`` of them were run by this call).
+        self.total = len(tasks)
         out = Path(output) if output is not None else None
         results = {}
         if out is not None:
@@ -684,7 +690,6 @@ def main(argv=None):
         elif args.ray:
             executor = "ray"
         try:
-            total = len(sweep.tasks())
 
             def progress(done, n):
                 print(f"task {done} of {n}", file=sys.stderr, flush=True)
@@ -702,7 +707,7 @@ def main(argv=None):
             print(
                 f"{len(sweep.scenarios)} scenarios x {len(sweep.robots)} robots x "
                 f"{len(sweep.humans)} humans x {len(sweep.seeds)} seeds x {sweep.episodes} "
-                f"episodes: {table.num_rows} rows, {sweep.computed} of {total} tasks computed"
+                f"episodes: {table.num_rows} rows, {sweep.computed} of {sweep.total} tasks computed"
                 + (f", dataset {args.output}" if args.output else "")
             )
             header = ("scenario", "robot", "human", "seed", "metric", "mean", "95% interval")
