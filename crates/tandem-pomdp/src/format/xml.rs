@@ -616,21 +616,20 @@ impl<'a> XmlReader<'a> {
 
     /// `token` (at byte offset `pos`) as a finite number.
     pub(crate) fn finite(&self, token: &str, pos: usize) -> XmlResult<f64> {
-        match number(token) {
-            Some(v) if v.is_finite() => Ok(v),
-            Some(_) => self.err(
-                pos,
-                XmlErrorKind::NotFinite {
-                    text: token.to_string(),
-                },
-            ),
-            None => self.err(
-                pos,
-                XmlErrorKind::NotANumber {
-                    text: token.to_string(),
-                },
-            ),
-        }
+        finite_number(token).or_else(|kind| self.err(pos, kind))
+    }
+}
+
+/// `token` as a finite number, or why it is not one (the token's text is copied only then).
+pub(crate) fn finite_number(token: &str) -> Result<f64, XmlErrorKind> {
+    match number(token) {
+        Some(v) if v.is_finite() => Ok(v),
+        Some(_) => Err(XmlErrorKind::NotFinite {
+            text: token.to_string(),
+        }),
+        None => Err(XmlErrorKind::NotANumber {
+            text: token.to_string(),
+        }),
     }
 }
 

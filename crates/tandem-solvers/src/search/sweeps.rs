@@ -15,14 +15,15 @@ const SWEEP_AFTER: usize = 4;
 impl SarsopStyleSearch<'_> {
     /// Sweeps the upper bound over the belief graph, on the models with corner trials, once
     /// the trials have refreshed enough child bounds since the last sweep ([`SWEEP_AFTER`]).
-    pub(super) fn sweep_if_due(&mut self, budget: &Budget) -> Option<Stop> {
+    /// A sweep told to stop leaves the rest (every bound stays a bound); the run loop sees
+    /// the same budget after the trial.
+    pub(super) fn sweep_if_due(&mut self, budget: &Budget) {
         if self.corner_model()
             && SWEEP_AFTER * self.refreshed >= self.nodes.len() + self.children.len()
         {
             self.refreshed = 0;
-            return self.sweep_upper(SWEEP_ROUNDS, budget);
+            let _ = self.sweep_upper(SWEEP_ROUNDS, budget);
         }
-        None
     }
 
     /// Value iteration of the upper bound over the belief graph, in the manner of the
@@ -93,8 +94,7 @@ impl SarsopStyleSearch<'_> {
                 } else if node.own != NONE {
                     self.upper.lower_point(x, node.own, value);
                 } else {
-                    let (idx, p) = (idx.to_vec(), p.to_vec());
-                    if let Some(id) = self.upper.insert(x, &idx, &p, value) {
+                    if let Some(id) = self.upper.insert(x, idx, p, value) {
                         self.nodes[n].own = id;
                     }
                 }

@@ -171,13 +171,12 @@ impl SarsopStyleSearch<'_> {
         let q_up_max = self.q_up.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if q_up_max < node.up - 1e-12 * (1.0 + node.up.abs()) {
             let (_, idx, p) = self.beliefs.get(n as usize);
-            let (idx, p) = (idx.to_vec(), p.to_vec());
             let value = q_up_max.max(node.lo);
             // The node's earlier point falls too, for the bounds that follow it.
             if node.own != NONE {
                 self.upper.lower_point(x, node.own, value);
             }
-            let own = self.upper.insert(x, &idx, &p, value);
+            let own = self.upper.insert(x, idx, p, value);
             let node = &mut self.nodes[n as usize];
             node.up = value;
             if let Some(id) = own {

@@ -192,22 +192,10 @@ impl<'a> Parser<'a> {
             None => {
                 let mut list = Vec::new();
                 for (token, pos) in numbers.tokens() {
-                    let Some(v) = crate::format::xml::number(token) else {
-                        return self.err(
-                            pos,
-                            X::NotANumber {
-                                text: token.to_string(),
-                            },
-                        );
+                    let v = match crate::format::xml::finite_number(token) {
+                        Ok(v) => v,
+                        Err(kind) => return self.err(pos, kind),
                     };
-                    if !v.is_finite() {
-                        return self.err(
-                            pos,
-                            X::NotFinite {
-                                text: token.to_string(),
-                            },
-                        );
-                    }
                     if is_cond && !(0.0..=1.0).contains(&v) {
                         return self.err(
                             pos,

@@ -8,7 +8,6 @@
 //! strings, lists `[ ... ]` and records; commas between items may be left out.
 
 use crate::format::position::line_col;
-use crate::format::xml::XmlErrorKind;
 use crate::model::Momdp;
 use crate::policy::AlphaVectors;
 
@@ -284,11 +283,9 @@ impl<'a> Reader<'a, '_> {
                 },
             );
         };
-        let text = s.to_string();
-        match crate::format::xml::number(s) {
-            Some(v) if v.is_finite() => Ok((v, pos)),
-            Some(_) => self.err(pos, XmlErrorKind::NotFinite { text }.into()),
-            None => self.err(pos, XmlErrorKind::NotANumber { text }.into()),
+        match crate::format::xml::finite_number(s) {
+            Ok(v) => Ok((v, pos)),
+            Err(kind) => self.err(pos, kind.into()),
         }
     }
 
