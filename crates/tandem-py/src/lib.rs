@@ -66,6 +66,8 @@ fn solvers() -> Vec<(String, String, Vec<String>)> {
 fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // An episode's metrics by name, in order (tandem_sim's one list), for tandem.sweep.
+    m.add("_METRICS", tandem_sim::EpisodeMetrics::NAMES.to_vec())?;
     m.add("Error", py.get_type::<error::Error>())?;
     m.add("Interrupted", py.get_type::<error::Interrupted>())?;
     m.add_class::<model::Model>()?;

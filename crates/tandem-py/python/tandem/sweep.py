@@ -42,20 +42,9 @@ from ._tandem import Error, Policy, Robot
 
 __all__ = ["Sweep", "Task", "METRICS", "summary", "main"]
 
-#: The metrics of each episode, in the order of ``tandem simulate``'s summary.
-METRICS = (
-    "steps",
-    "discounted_return",
-    "total_return",
-    "conflicts",
-    "collisions",
-    "human_blocked",
-    "took_intended",
-    "bumps",
-    "robot_deliveries",
-    "human_deliveries",
-    "completed",
-)
+#: The metrics of each episode, in the order of ``tandem simulate``'s summary (the native
+#: module's list; ``belief_resets``, which the summary leaves out, is kept beside them).
+METRICS = tuple(name for name in _tandem._METRICS if name != "belief_resets")
 
 #: The keys of a sweep file.
 KEYS = ("scenarios", "robots", "humans", "episodes", "seeds", "horizon", "chunk")
